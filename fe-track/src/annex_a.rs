@@ -387,6 +387,7 @@ pub fn parse_annex_a(text: &str, file: &str, base: &Path) -> Result<TrackConfig>
         gravity,
         rail_ends: RailEnds::Free,
         output,
+        cosim: None,
     };
     cfg.validate(file)?;
     Ok(cfg)

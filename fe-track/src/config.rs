@@ -44,6 +44,26 @@ pub struct TrackConfig {
     /// Output parameters (Table A.8).
     #[serde(default)]
     pub output: OutputConfig,
+    /// Settings of the FE side of a co-simulation (`[track.cosim]`): the moving window and the
+    /// fixed-point histories. Read only by co-simulation runs ([`crate::cosim`]); `railsim fe`
+    /// takes these from its case file (`[solver.window]`, `[output]`). Default: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cosim: Option<CosimConfig>,
+}
+
+/// The `[track.cosim]` table: FE-side settings of a co-simulation, which has no other FE input
+/// than the track config (its case names only the file).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CosimConfig {
+    /// Moving active window (`[track.cosim.window]`, fields of
+    /// [`crate::window::WindowParams`]); absent = full domain.
+    #[serde(default)]
+    pub window: Option<crate::window::WindowParams>,
+    /// Fixed-point histories (`[track.cosim.output]`): `rail_history.csv` and
+    /// `sleeper_history.csv` with the columns of `railsim fe` ([`crate::history`]).
+    #[serde(default)]
+    pub output: crate::history::HistorySpec,
 }
 
 /// Where the rail geometry comes from.
@@ -581,6 +601,12 @@ impl TrackConfig {
             "track.output.deformation_scale",
             self.output.deformation_scale,
         )?;
+        if let Some(cs) = &self.cosim {
+            if let Some(w) = &cs.window {
+                w.validate(file, "track.cosim.window")?;
+            }
+            cs.output.validate(file, "track.cosim.output")?;
+        }
         Ok(())
     }
 

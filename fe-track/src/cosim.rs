@@ -11,17 +11,38 @@
 //! **Initial state and reference.** The track starts at rest in static equilibrium
 //! ([`Newmark::initialise_static`]): under gravity alone for a `rest` start, under gravity
 //! and the vehicle's t0 contact loads for a `static_equilibrium` start (the loads arrive with
-//! the handshake, [`TrackSide::initial_loads`]). The rail displacements and rotations sent to
-//! the vehicle are measured **from that initial equilibrium** (velocities are absolute; the
-//! initial ones are zero): the vehicle was settled on rigid rails, which is that reference.
-//! As the vehicle travels away from its t0 position, the static deflection basin under it
-//! builds up in these relative displacements quasi-statically (over the ~2 m length of the
-//! basin). `track.csv` holds the absolute values too.
+//! the handshake, [`TrackSide::initial_loads`]). Velocities sent to the vehicle are absolute
+//! (the initial ones are zero); displacements and rotations are measured from a reference:
+//!
+//! * `rest` start: from the initial (gravity-only) equilibrium state, interpolated at the
+//!   current point;
+//! * `static_equilibrium` start: **per wheel and rail, from the static rail displacement under
+//!   that wheel at t0** (`x_sent = x(s_w(t), t) − x_static(s_w(0), 0)`; the settle reference,
+//!   written by the co-simulation helper). The vehicle was settled on rigid rails with its
+//!   static loads; with this reference it stands at t0 on the rails deflected by the FE static
+//!   solution under exactly those loads, and as it moves the static basin travels with it, so
+//!   no start transient appears. (With the state reference instead, the static sag built up in
+//!   the sent displacements over the first ~2 m of travel, a spurious transient.) Each wheel's
+//!   offset acts like a constant change of its rolling radius by its own static deflection; on
+//!   a uniform track these are equal to within the sleeper-position variation (a common offset
+//!   is a rigid vertical shift of the vehicle, which changes no force). A patch whose (wheel,
+//!   rail) had no contact at t0 falls back to the state reference.
+//!
+//! `track.csv` holds the absolute values too.
+//!
+//! **Moving window and histories** (`[track.cosim]` of the track config,
+//! [`crate::config::CosimConfig`]): with `[track.cosim.window]` only a moving window around the
+//! contact loads is integrated ([`crate::window`]); it shifts only at the start of a coupling
+//! window, before the checkpoint at `t_n` ([`Newmark::ensure_window_for_loads`]), so a rollback
+//! never crosses a shift and checkpoint/restore stays exact. With `[track.cosim.output]` the
+//! side also writes `rail_history.csv` and `sleeper_history.csv` (one row at t0 and one every
+//! `every` converged windows; the columns of `railsim fe`, [`crate::history`]).
 //!
 //! **Rail-geometry hash**: SHA-256 of the Table A.1 export of the geometry of the track
 //! config's `[track.geometry]` ([`shm_protocol::geometry`]); the vehicle side computes it from
 //! the same file.
 
+use crate::history::{resolve_points, HistorySpec, HistoryWriter};
 use crate::model::{read_track_file, TrackModel};
 use crate::newmark::{Checkpoint, Newmark, NewmarkParams};
 use coupling::{ContactLoad, RailKinematics};
@@ -48,12 +69,18 @@ pub struct FeTrackSide {
     init_loads: Vec<ContactLoad>,
     checkpoint: Checkpoint,
     reference: Checkpoint,
+    /// `static_equilibrium` start: ((wheel, rail), static rail kinematics under it at t0).
+    wheel_reference: Vec<((u32, u32), RailKinematics)>,
     last_loads: Vec<ContactLoad>,
     last_kin: Vec<RailKinematics>,
     last_abs_z: Vec<f64>,
     out: Option<RowWriter>,
     out_path: Option<PathBuf>,
     max_abs_z: f64,
+    out_dir: Option<PathBuf>,
+    history_spec: HistorySpec,
+    history_nodes: Vec<usize>,
+    history: Option<HistoryWriter>,
 }
 
 fn solver_err(ctx: &WindowCtx, e: impl std::fmt::Display) -> ProtocolError {
@@ -90,9 +117,21 @@ impl FeTrackSide {
         let tc = read_track_file(config).map_err(|e| cfg_err(config, e))?;
         let base = config.parent().map(Path::to_path_buf).unwrap_or_default();
         let file = config.display().to_string();
+        let cosim = tc.cosim.clone().unwrap_or_default();
         let model = TrackModel::build(tc, &base, &file).map_err(|e| cfg_err(config, e))?;
-        let nm =
-            Newmark::new(model, NewmarkParams::trapezoidal(dt)).map_err(|e| cfg_err(config, e))?;
+        let history_nodes = resolve_points(
+            &model.mesh,
+            &cosim.output.rail_points,
+            &cosim.output.sleeper_points,
+            &file,
+            "track.cosim.output",
+        )
+        .map_err(|e| cfg_err(config, e))?;
+        let params = NewmarkParams {
+            window: cosim.window,
+            ..NewmarkParams::trapezoidal(dt)
+        };
+        let nm = Newmark::new(model, params).map_err(|e| cfg_err(config, e))?;
         let geometry = track_geometry_from_config(config)?;
         let track_hash = rail_geometry_hash(&geometry)?;
         let model_hash = sha256(&format!("fe-track newmark trapezoidal dt={dt:e}\n{text}"));
@@ -106,12 +145,17 @@ impl FeTrackSide {
             init_loads: Vec::new(),
             checkpoint: Checkpoint::default(),
             reference: Checkpoint::default(),
+            wheel_reference: Vec::with_capacity(MAX_CONTACT_POINTS),
             last_loads: Vec::with_capacity(MAX_CONTACT_POINTS),
             last_kin: Vec::with_capacity(MAX_CONTACT_POINTS),
             last_abs_z: Vec::with_capacity(MAX_CONTACT_POINTS),
             out: None,
             out_path: out_dir.map(|d| d.join("track.csv")),
             max_abs_z: 0.0,
+            out_dir: out_dir.map(Path::to_path_buf),
+            history_spec: cosim.output,
+            history_nodes,
+            history: None,
         })
     }
 
@@ -187,9 +231,37 @@ impl TrackSide for FeTrackSide {
         self.nm
             .initialise_static(loads)
             .map_err(|e| solver_err(&WindowCtx::new(0, 0, self.dt), e))?;
-        self.nm.checkpoint_into(&mut self.reference);
+        // The reference is the whole-track state (a windowed checkpoint holds the window only).
+        self.nm.full_state_into(&mut self.reference);
+        // The settle reference of a static start (module doc): first patch per (wheel, rail).
+        self.wheel_reference.clear();
+        if self.start == StartMode::StaticEquilibrium {
+            for l in &self.init_loads {
+                let key = (l.wheel, l.point.rail);
+                if self.wheel_reference.iter().any(|(k, _)| *k == key) {
+                    continue;
+                }
+                let k = self
+                    .nm
+                    .rail_kinematics(&l.point)
+                    .map_err(|e| solver_err(&WindowCtx::new(0, 0, self.dt), e))?;
+                self.wheel_reference.push((key, k));
+            }
+        }
         if let Some(p) = &self.out_path {
             self.out = Some(RowWriter::create(p, TRACK_CSV_HEADER)?);
+        }
+        if let (Some(dir), false) = (&self.out_dir, self.history_spec.is_empty()) {
+            let ctx = WindowCtx::new(0, 0, self.dt);
+            let mut h = HistoryWriter::create(
+                dir,
+                &self.history_spec.rail_points,
+                &self.history_spec.sleeper_points,
+                self.history_nodes.clone(),
+            )
+            .map_err(|e| solver_err(&ctx, e))?;
+            h.write(&self.nm).map_err(|e| solver_err(&ctx, e))?;
+            self.history = Some(h);
         }
         Ok(())
     }
@@ -201,9 +273,15 @@ impl TrackSide for FeTrackSide {
     ) -> Result<f64, ProtocolError> {
         let t0 = Instant::now();
         if ctx.iteration == 0 {
+            // A window shift happens only here, before the checkpoint at t_n.
+            self.nm
+                .ensure_window_for_loads(loads)
+                .map_err(|e| solver_err(ctx, e))?;
             self.nm.checkpoint_into(&mut self.checkpoint);
         } else {
-            self.nm.restore(&self.checkpoint);
+            self.nm
+                .restore(&self.checkpoint)
+                .map_err(|e| solver_err(ctx, e))?;
         }
         self.nm.step(loads).map_err(|e| solver_err(ctx, e))?;
         out.clear();
@@ -219,10 +297,14 @@ impl TrackSide for FeTrackSide {
         // Measure displacements and rotations from the initial equilibrium (module doc),
         // interpolating the stored reference state directly (no state copies per solve).
         for (l, k) in loads.iter().zip(out.iter_mut()) {
-            let r = self
-                .nm
-                .rail_kinematics_of(&l.point, &self.reference.d, &self.reference.v)
-                .map_err(|e| solver_err(ctx, e))?;
+            let key = (l.wheel, l.point.rail);
+            let r = match self.wheel_reference.iter().find(|(kk, _)| *kk == key) {
+                Some((_, r)) => *r,
+                None => self
+                    .nm
+                    .rail_kinematics_of(&l.point, &self.reference.d, &self.reference.v)
+                    .map_err(|e| solver_err(ctx, e))?,
+            };
             for i in 0..3 {
                 k.displacement[i] -= r.displacement[i];
                 k.rotation[i] -= r.rotation[i];
@@ -235,6 +317,13 @@ impl TrackSide for FeTrackSide {
         Ok(t0.elapsed().as_secs_f64())
     }
     fn converged(&mut self, window: u64) -> Result<(), ProtocolError> {
+        if let Some(h) = self.history.as_mut() {
+            let every = self.history_spec.every;
+            if (window + 1).is_multiple_of(every) || window + 1 == self.windows {
+                h.write(&self.nm)
+                    .map_err(|e| solver_err(&WindowCtx::new(window, 0, self.dt), e))?;
+            }
+        }
         for z in &self.last_abs_z {
             self.max_abs_z = self.max_abs_z.max(z.abs());
         }
@@ -268,6 +357,10 @@ impl TrackSide for FeTrackSide {
         Ok(())
     }
     fn finish(&mut self) -> Result<(), ProtocolError> {
+        if let Some(h) = self.history.as_mut() {
+            h.flush()
+                .map_err(|e| solver_err(&WindowCtx::new(self.windows, 0, self.dt), e))?;
+        }
         Ok(())
     }
     fn abort(&mut self, _code: AbortCode, _reason: &str) {}

@@ -99,6 +99,32 @@ pub enum FeError {
         /// Last velocity change at the contact points [m/s].
         dv: f64,
     },
+    /// The loads do not fit in the moving window with its margins.
+    #[error("moving window too short: the loads span s = {s_min} … {s_max} m but the window (sections at {back} … {front} m) cannot keep them inside its margins; the longest load span it carries is solver.window.length_m − margin_behind_m − margin_ahead_m − shift_m = {max_span} m")]
+    WindowTooShort {
+        /// Rearmost load [m].
+        s_min: f64,
+        /// Leading load [m].
+        s_max: f64,
+        /// Back section of the last window tried [m] (−inf = track start).
+        back: f64,
+        /// Front section [m] (+inf = track end).
+        front: f64,
+        /// `length_m − margin_behind_m − margin_ahead_m − shift_m` [m].
+        max_span: f64,
+    },
+    /// A load acts on an element with DOFs outside the active window.
+    #[error("load on rail {rail} at s = {s} m is outside the active window (held sections at {back} … {front} m); the window shifts only before a step (Newmark::ensure_window)")]
+    LoadOutsideWindow {
+        /// Rail index.
+        rail: u32,
+        /// Centreline arc length [m].
+        s: f64,
+        /// Back section [m].
+        back: f64,
+        /// Front section [m].
+        front: f64,
+    },
     /// A load source failed.
     #[error("load source: {0}")]
     Load(String),

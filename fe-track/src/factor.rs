@@ -118,6 +118,48 @@ impl Cholesky {
         })
     }
 
+    /// Redo only the numeric factorisation for new `values` on the **same** sparsity pattern
+    /// (same `col_ptr`, `col_nnz`, `row_idx` as the factorisation this one was built from),
+    /// reusing the symbolic analysis (AMD ordering, elimination tree, factor pattern). Allocates
+    /// the numeric scratch (used at window shifts, not per step).
+    pub fn refactorize(
+        &mut self,
+        col_ptr: &[u32],
+        col_nnz: &[u32],
+        row_idx: &[u32],
+        values: &[f64],
+        what: &str,
+    ) -> Result<()> {
+        let n = self.n;
+        let sym =
+            SymbolicSparseColMatRef::<u32>::new_checked(n, n, col_ptr, Some(col_nnz), row_idx);
+        let a = SparseColMatRef::<u32, f64>::new(sym, values);
+        let mut mem = MemBuffer::new(
+            self.symbolic
+                .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+        );
+        self.symbolic
+            .factorize_numeric_llt(
+                &mut self.l_values,
+                a,
+                Side::Upper,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .map_err(|e| FeError::Factorisation {
+                what: what.to_string(),
+                message: format!("{e:?} (the matrix is not positive definite)"),
+            })?;
+        Ok(())
+    }
+
+    /// Order of the matrix.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
     /// Solve `A x = b` in place (`rhs` holds b on entry and x on exit). No allocation.
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
         assert_eq!(rhs.len(), self.n);

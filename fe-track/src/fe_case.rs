@@ -1,17 +1,21 @@
 //! `railsim fe`: a standalone moving-load run (thesis §3.5.2, Case 1) as a library function.
 //!
 //! Outputs in the run folder: `rail_history.csv` and `sleeper_history.csv` (displacement and
-//! velocity at the chosen points, as in Figs. 3.21–3.28), `loads.csv` (the applied loads),
-//! `track.pvd` + `vtk/track_NNNNNN.vtu` (deformed track every `vtk_every` steps), `mesh.json`,
-//! `summary.json` and `manifest.json`.
+//! velocity at the chosen points, as in Figs. 3.21–3.28; columns in [`crate::history`]),
+//! `loads.csv` (the applied loads), `track.pvd` + `vtk/track_NNNNNN.vtu` (deformed track every
+//! `vtk_every` steps), `mesh.json`, `summary.json` and `manifest.json`.
+//!
+//! With `[solver.window]` ([`crate::window::WindowParams`]) only a moving window around the
+//! loads is integrated; the rest of the track is held in its static gravity state, which is
+//! what probes there report.
 
 use crate::case::{read_case, CaseFile};
 use crate::error::{FeError, Result};
+use crate::history::HistoryWriter;
 use crate::model::TrackModel;
 use crate::moving::{MovingLoad, MovingLoads};
 use crate::newmark::{Newmark, NewmarkParams};
 use crate::statics::node_values;
-use coupling::RailPoint;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::Write as _;
@@ -58,25 +62,7 @@ pub enum InitialState {
     Rest,
 }
 
-/// A rail output point.
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct RailOutputPoint {
-    /// Rail 0/1.
-    pub rail: u32,
-    /// Centreline arc length [m].
-    pub s: f64,
-}
-
-/// A sleeper output point: the sleeper nearest `s`, node `node` (0 left end … 6 right end).
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct SleeperOutputPoint {
-    /// Centreline arc length [m].
-    pub s: f64,
-    /// Node index on the sleeper, 0..=6 (1 and 5 are the rail seats).
-    pub node: u32,
-}
+pub use crate::history::{RailOutputPoint, SleeperOutputPoint};
 
 /// The `[output]` table.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -211,35 +197,47 @@ pub fn load_fe_case(path: &Path) -> Result<FeCase> {
             }
         }
     }
-    for (i, p) in b.output.rail_points.iter().enumerate() {
-        let line = model.mesh.rails.get(p.rail as usize).ok_or_else(|| {
-            FeError::config(
-                &f,
-                format!("output.rail_points[{i}].rail"),
-                "expected 0 or 1",
-            )
-        })?;
-        if !(p.s >= line.s[0] && p.s <= line.s[line.s.len() - 1]) {
+    let sleeper_nodes = crate::history::resolve_points(
+        &model.mesh,
+        &b.output.rail_points,
+        &b.output.sleeper_points,
+        &f,
+        "output",
+    )?;
+    let mut warnings = warnings;
+    if let Some(w) = &b.solver.window {
+        if b.run.initial_state == InitialState::Rest && model.gravity.iter().any(|&g| g != 0.0) {
             return Err(FeError::config(
                 &f,
-                format!("output.rail_points[{i}].s"),
-                format!("s = {} m is off the meshed rail", p.s),
+                "run.initial_state",
+                "`rest` (undeformed) cannot be combined with [solver.window] under gravity: the \
+                 track outside the window is held in its static gravity state; use `static`",
+            ));
+        }
+        let (lo, hi) = b
+            .loads
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), l| {
+                (lo.min(l.start_s), hi.max(l.start_s))
+            });
+        if hi - lo > w.max_load_span() {
+            return Err(FeError::config(
+                &f,
+                "solver.window.length_m",
+                format!(
+                    "the loads span {} m at t = 0, more than length_m − margin_behind_m − \
+                     margin_ahead_m − shift_m = {} m",
+                    hi - lo,
+                    w.max_load_span()
+                ),
             ));
         }
     }
-    let mut sleeper_nodes = Vec::new();
-    for (i, p) in b.output.sleeper_points.iter().enumerate() {
-        if p.node > 6 {
-            return Err(FeError::config(
-                &f,
-                format!("output.sleeper_points[{i}].node"),
-                "expected 0..=6",
-            ));
-        }
-        let k = model.mesh.sleeper_nearest(p.s).ok_or_else(|| {
-            FeError::config(&f, format!("output.sleeper_points[{i}].s"), "no sleepers")
-        })?;
-        sleeper_nodes.push(model.mesh.sleepers[k].nodes[p.node as usize] as usize);
+    if file.track.cosim.is_some() {
+        warnings.push(format!(
+            "{tf}: [track.cosim] is read only by co-simulation runs; railsim fe uses the case's \
+             [solver.window] and [output]"
+        ));
     }
     Ok(FeCase {
         file,
@@ -257,17 +255,38 @@ fn io_err(path: &Path) -> impl Fn(std::io::Error) -> FeError + '_ {
     }
 }
 
+/// Where and when an extreme displacement occurred.
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+pub struct ExtremeAt {
+    /// |u| [m].
+    pub value: f64,
+    /// Time [s].
+    pub time: f64,
+    /// Centreline arc length of the node [m].
+    pub s: f64,
+    /// Rail index (rail nodes) or node index on the sleeper 0..=6 (sleeper nodes).
+    pub index: u32,
+}
+
 /// Headline numbers of an `fe` run.
 #[derive(Clone, Debug, Serialize)]
 pub struct FeReport {
     /// DOFs.
     pub dof_count: usize,
+    /// DOFs integrated per step (the window's at the end of the run, or all).
+    pub active_dof_count: usize,
     /// Steps run.
     pub steps: u64,
     /// Max |u| over all rail nodes and output steps, x y z [m].
     pub rail_max_abs: [f64; 3],
     /// Max |u| over all sleeper nodes and output steps [m].
     pub sleeper_max_abs: [f64; 3],
+    /// Where and when the rail maxima occurred (x, y, z).
+    pub rail_max_at: [ExtremeAt; 3],
+    /// Where and when the sleeper maxima occurred (x, y, z).
+    pub sleeper_max_at: [ExtremeAt; 3],
+    /// Moving-window counters (`None`: full domain).
+    pub window: Option<crate::newmark::WindowStats>,
     /// Wall time of the time loop [s].
     pub loop_seconds: f64,
 }
@@ -306,6 +325,39 @@ pub fn run_fe_case(path: &Path, out: &Path) -> Result<FeReport> {
     }
 }
 
+/// Running maxima of |u| per component over rail and sleeper nodes, with where and when.
+struct Extremes {
+    rail: [ExtremeAt; 3],
+    sleeper: [ExtremeAt; 3],
+}
+
+impl Extremes {
+    fn update(&mut self, nm: &Newmark) {
+        let sys = &nm.model().system;
+        let mesh = &nm.model().mesh;
+        let t = nm.time();
+        for (i, node) in mesh.nodes.iter().enumerate() {
+            let u = node_values(sys, nm.displacement(), i);
+            let (m, s, index) = match node.kind {
+                crate::mesh::NodeKind::Rail { rail, s } => (&mut self.rail, s, rail),
+                crate::mesh::NodeKind::Sleeper { sleeper, index } => {
+                    (&mut self.sleeper, mesh.sleepers[sleeper as usize].s, index)
+                }
+            };
+            for c in 0..3 {
+                if u[c].abs() > m[c].value {
+                    m[c] = ExtremeAt {
+                        value: u[c].abs(),
+                        time: t,
+                        s,
+                        index,
+                    };
+                }
+            }
+        }
+    }
+}
+
 fn run_inner(case: FeCase, rd: &mut run_output::RunDir) -> Result<FeReport> {
     let body = case.file.body.clone();
     let steps = case.steps;
@@ -320,42 +372,21 @@ fn run_inner(case: FeCase, rd: &mut run_output::RunDir) -> Result<FeReport> {
         body.load_time_factor.iter().map(|p| (p[0], p[1])).collect(),
         geometry,
     );
-    let rail_pts: Vec<RailPoint> = body
-        .output
-        .rail_points
-        .iter()
-        .map(|p| RailPoint {
-            rail: p.rail,
-            _pad: 0,
-            s: p.s,
-            offset: [0.0; 2],
-        })
-        .collect();
-    let rp = rd.file("rail_history.csv");
-    let sp = rd.file("sleeper_history.csv");
     let lp = rd.file("loads.csv");
-    let mut rail_csv = std::io::BufWriter::new(std::fs::File::create(&rp).map_err(io_err(&rp))?);
-    let mut sl_csv = std::io::BufWriter::new(std::fs::File::create(&sp).map_err(io_err(&sp))?);
+    let mut hist = HistoryWriter::create(
+        rd.path(),
+        &body.output.rail_points,
+        &body.output.sleeper_points,
+        sleeper_nodes,
+    )?;
     let mut ld_csv = std::io::BufWriter::new(std::fs::File::create(&lp).map_err(io_err(&lp))?);
-    let mut h = String::from("time_s");
-    for p in &body.output.rail_points {
-        for q in ["ux_m", "uy_m", "uz_m", "vx_m_s", "vy_m_s", "vz_m_s"] {
-            h.push_str(&format!(",rail{}_s{}_{q}", p.rail, p.s));
-        }
-    }
-    writeln!(rail_csv, "{h}").map_err(io_err(&rp))?;
-    let mut h = String::from("time_s");
-    for p in &body.output.sleeper_points {
-        for q in ["ux_m", "uy_m", "uz_m"] {
-            h.push_str(&format!(",sleeper_s{}_node{}_{q}", p.s, p.node));
-        }
-    }
-    writeln!(sl_csv, "{h}").map_err(io_err(&sp))?;
     writeln!(ld_csv, "time_s,wheel,rail,s_m,fx_N,fy_N,fz_N").map_err(io_err(&lp))?;
     std::fs::create_dir_all(rd.file("vtk")).map_err(io_err(&rd.file("vtk")))?;
     let mut pvd: Vec<(f64, String)> = Vec::new();
-    let mut rail_max = [0.0f64; 3];
-    let mut sl_max = [0.0f64; 3];
+    let mut ext = Extremes {
+        rail: Default::default(),
+        sleeper: Default::default(),
+    };
     let pb = if std::io::IsTerminal::is_terminal(&std::io::stderr()) && steps >= 1000 {
         indicatif::ProgressBar::new(steps)
     } else {
@@ -369,53 +400,13 @@ fn run_inner(case: FeCase, rd: &mut run_output::RunDir) -> Result<FeReport> {
     }
     rd.phase("time loop");
     let t0 = std::time::Instant::now();
-    let mut line = String::new();
-    let write_row = |nm: &Newmark,
-                     line: &mut String,
-                     rail_max: &mut [f64; 3],
-                     sl_max: &mut [f64; 3]|
-     -> Result<(String, String)> {
-        use std::fmt::Write as _;
-        line.clear();
-        let t = nm.time();
-        let _ = write!(line, "{t:.9e}");
-        for p in &rail_pts {
-            let k = nm.rail_kinematics(p)?;
-            for v in k.displacement.iter().chain(&k.velocity) {
-                let _ = write!(line, ",{v:.9e}");
-            }
-        }
-        let rail_row = line.clone();
-        line.clear();
-        let _ = write!(line, "{t:.9e}");
-        let sys = &nm.model().system;
-        for &n in &sleeper_nodes {
-            let u = node_values(sys, nm.displacement(), n);
-            for v in &u[..3] {
-                let _ = write!(line, ",{v:.9e}");
-            }
-        }
-        for (i, node) in nm.model().mesh.nodes.iter().enumerate() {
-            let u = node_values(sys, nm.displacement(), i);
-            let m = match node.kind {
-                crate::mesh::NodeKind::Rail { .. } => &mut *rail_max,
-                crate::mesh::NodeKind::Sleeper { .. } => &mut *sl_max,
-            };
-            for c in 0..3 {
-                m[c] = m[c].max(u[c].abs());
-            }
-        }
-        Ok((rail_row, line.clone()))
-    };
-    let (r0, s0) = write_row(&nm, &mut line, &mut rail_max, &mut sl_max)?;
-    writeln!(rail_csv, "{r0}").map_err(io_err(&rp))?;
-    writeln!(sl_csv, "{s0}").map_err(io_err(&sp))?;
+    hist.write(&nm)?;
+    ext.update(&nm);
     for n in 1..=steps {
         nm.advance(&mut src)?;
         if n % body.output.every == 0 || n == steps {
-            let (r, s) = write_row(&nm, &mut line, &mut rail_max, &mut sl_max)?;
-            writeln!(rail_csv, "{r}").map_err(io_err(&rp))?;
-            writeln!(sl_csv, "{s}").map_err(io_err(&sp))?;
+            hist.write(&nm)?;
+            ext.update(&nm);
             let t = nm.time();
             for i in 0..src.loads.len() {
                 let l = src.load_at(i, t);
@@ -442,11 +433,10 @@ fn run_inner(case: FeCase, rd: &mut run_output::RunDir) -> Result<FeReport> {
     pb.finish_and_clear();
     let loop_seconds = t0.elapsed().as_secs_f64();
     rd.phase("write");
-    rail_csv.flush().map_err(io_err(&rp))?;
-    sl_csv.flush().map_err(io_err(&sp))?;
+    hist.flush()?;
     ld_csv.flush().map_err(io_err(&lp))?;
-    rd.add_output("rail_history.csv");
-    rd.add_output("sleeper_history.csv");
+    rd.add_output(crate::history::RAIL_HISTORY_CSV);
+    rd.add_output(crate::history::SLEEPER_HISTORY_CSV);
     rd.add_output("loads.csv");
     if !pvd.is_empty() {
         crate::vtk::write_pvd(&rd.file("track.pvd"), &pvd)?;
@@ -457,16 +447,29 @@ fn run_inner(case: FeCase, rd: &mut run_output::RunDir) -> Result<FeReport> {
     for c in 0..3 {
         s.insert(
             format!("rail.max_abs_displacement_m.{}", axes[c]),
-            serde_json::json!(rail_max[c]),
+            serde_json::json!(ext.rail[c].value),
         );
         s.insert(
             format!("sleeper.max_abs_displacement_m.{}", axes[c]),
-            serde_json::json!(sl_max[c]),
+            serde_json::json!(ext.sleeper[c].value),
         );
+        for (what, e, idx) in [
+            ("rail", &ext.rail[c], "rail"),
+            ("sleeper", &ext.sleeper[c], "node"),
+        ] {
+            let k = format!("{what}.max_abs_displacement_at.{}", axes[c]);
+            s.insert(format!("{k}.time_s"), serde_json::json!(e.time));
+            s.insert(format!("{k}.s_m"), serde_json::json!(e.s));
+            s.insert(format!("{k}.{idx}"), serde_json::json!(e.index));
+        }
     }
     s.insert(
         "dof_count".into(),
         serde_json::json!(nm.model().dof_count()),
+    );
+    s.insert(
+        "active_dof_count".into(),
+        serde_json::json!(nm.active_dof_count()),
     );
     s.insert("steps".into(), serde_json::json!(steps));
     s.insert(
@@ -478,12 +481,41 @@ fn run_inner(case: FeCase, rd: &mut run_output::RunDir) -> Result<FeReport> {
         "time_per_step_s".into(),
         serde_json::json!(loop_seconds / steps as f64),
     );
+    s.insert(
+        "window.enabled".into(),
+        serde_json::json!(nm.params().window.is_some()),
+    );
+    if let (Some(w), Some(st)) = (nm.params().window, nm.window_stats()) {
+        s.insert("window.length_m".into(), serde_json::json!(w.length_m));
+        s.insert(
+            "window.margin_behind_m".into(),
+            serde_json::json!(w.margin_behind_m),
+        );
+        s.insert(
+            "window.margin_ahead_m".into(),
+            serde_json::json!(w.margin_ahead_m),
+        );
+        s.insert("window.shift_m".into(), serde_json::json!(w.shift_m));
+        s.insert("window.shifts".into(), serde_json::json!(st.shifts));
+        s.insert(
+            "window.symbolic_factorisations".into(),
+            serde_json::json!(st.symbolic_factorisations),
+        );
+        s.insert(
+            "window.numeric_refactorisations".into(),
+            serde_json::json!(st.numeric_refactorisations),
+        );
+    }
     rd.write_summary(&s)?;
     Ok(FeReport {
         dof_count: nm.model().dof_count(),
+        active_dof_count: nm.active_dof_count(),
         steps,
-        rail_max_abs: rail_max,
-        sleeper_max_abs: sl_max,
+        rail_max_abs: ext.rail.map(|e| e.value),
+        sleeper_max_abs: ext.sleeper.map(|e| e.value),
+        rail_max_at: ext.rail,
+        sleeper_max_at: ext.sleeper,
+        window: nm.window_stats(),
         loop_seconds,
     })
 }

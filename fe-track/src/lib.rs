@@ -7,7 +7,9 @@
 //!
 //! Pipeline: [`config::TrackConfig`] (TOML, or [`annex_a`] text) → [`model::TrackModel::build`]
 //! (geometry → [`mesh::Mesh`] → [`assembly::System`] with M, C, K) → [`statics::solve_static`]
-//! or [`newmark::Newmark`].
+//! or [`newmark::Newmark`], optionally on a moving active window around the loads
+//! ([`window`], `[solver.window]` / `[track.cosim.window]`), with fixed-point histories written
+//! by [`history`].
 //!
 //! Co-simulation hooks on [`newmark::Newmark`]: [`newmark::Newmark::step`] (exactly one Δt with
 //! given contact loads), [`newmark::Newmark::checkpoint`] / [`newmark::Newmark::checkpoint_into`]
@@ -32,6 +34,7 @@ pub mod error;
 pub mod factor;
 pub mod fe_case;
 pub mod geometry;
+pub mod history;
 pub mod mesh;
 pub mod model;
 pub mod moving;
@@ -40,5 +43,6 @@ pub mod rail_point;
 pub mod static_case;
 pub mod statics;
 pub mod vtk;
+pub mod window;
 
 pub use error::{FeError, Result};

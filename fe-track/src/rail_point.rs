@@ -101,27 +101,48 @@ pub struct Located {
 /// Find the element of rail `rail` that holds the point `rc` (undeformed, global), starting
 /// from element `hint` (eq. 3.32, Fig. 3.11). Returns `(element, ξ)`; the point must lie within
 /// the meshed rail (tolerance 1e-9 m).
+///
+/// On a curved rail the elements are chords, so a point offset to the *outside* of a kink
+/// (a contact point a few mm from the rail axis, on the outer side of the curve) projects past
+/// the end of element `e` (λ_id > λ_ij) and before the start of element `e + 1` (λ_id < 0):
+/// eqs. (3.32)–(3.33) alone would step back and forth forever. The gap is `r·κ·L` wide
+/// (≈ 3 µm for r = 1 cm, κ = 0.0023 1/m, L = 0.12 m). When the walk reverses direction, the
+/// point belongs to the joint node between the two elements, returned as ξ = 1 on the element
+/// walked from (forward) or ξ = 0 on the element walked into (backward); the joint's
+/// displacement is the same from both elements.
 pub fn search(mesh: &Mesh, rail: u32, rc: &Vector3<f64>, hint: usize) -> Option<(usize, f64)> {
     let line = &mesh.rails[rail as usize];
     let ne = line.beams.len();
     let mut e = hint.min(ne - 1);
-    // At most ne moves; direction can reverse at most once on a monotone rail.
-    for _ in 0..(2 * ne + 2) {
+    // The last move: +1 forward, -1 backward, 0 none yet.
+    let mut last: i8 = 0;
+    // At most ne moves in one direction; a reversal ends the walk at the joint node.
+    for _ in 0..(ne + 2) {
         let ri = mesh.nodes[line.nodes[e] as usize].position;
         let rj = mesh.nodes[line.nodes[e + 1] as usize].position;
         let rij = rj - ri;
         let lij = rij.norm();
         let lid = rij.dot(&(rc - ri)) / lij; // eq. (3.32)
         if lid < -1e-9 {
+            if last > 0 {
+                // came forward from e − 1, whose end the point is past: the joint node
+                return Some((e, 0.0));
+            }
             if e == 0 {
                 return None;
             }
             e -= 1;
+            last = -1;
         } else if lid > lij + 1e-9 {
+            if last < 0 {
+                // came back from e + 1, whose start the point is before: the joint node
+                return Some((e, 1.0));
+            }
             if e + 1 >= ne {
                 return None;
             }
             e += 1;
+            last = 1;
         } else {
             return Some((e, (lid / lij).clamp(0.0, 1.0))); // eq. (3.34)
         }

@@ -14,6 +14,7 @@ fn curved_case_validates() {
     assert_eq!(c.steps, 53_000);
     assert!(c.model.dof_count() > 200_000);
     assert_eq!(c.sleeper_nodes.len(), 8);
+    assert!(c.file.body.solver.window.is_some());
 }
 
 #[test]

@@ -4,7 +4,7 @@
 use coupling::RailPoint;
 use fe_track::config::GeometryConfig;
 use fe_track::model::{read_track_file, TrackModel};
-use fe_track::rail_point::locate;
+use fe_track::rail_point::{locate, search};
 use fe_track::statics::{node_values, solve_static, PointLoad, StaticOptions};
 use rand::{Rng, SeedableRng};
 use std::path::PathBuf;
@@ -200,4 +200,48 @@ fn search_walks_from_any_hint() {
         offset: [0.0; 2],
     };
     assert!(locate(&m.mesh, &m.system, m.geometry.as_ref(), &off, 0).is_err());
+}
+
+/// Regression (thesis §3.5.2 Case 2 on the curved track stopped at window 13 872 with "rail
+/// point off the track: rail 1, s = 315.1 m"): a point offset to the OUTSIDE of a kink between
+/// two chord elements projects past the end of one element and before the start of the next,
+/// and the walk of eqs. (3.32)–(3.33) stepped back and forth until it gave up. It must land on
+/// the joint node, from either side and from any hint.
+#[test]
+fn search_lands_on_the_joint_outside_a_kink() {
+    let m = curved_model();
+    for rail in 0..2u32 {
+        let line = &m.mesh.rails[rail as usize];
+        let ne = line.beams.len();
+        let mut checked = 0;
+        for k in 1..ne {
+            let p = |i: usize| m.mesh.nodes[line.nodes[i] as usize].position;
+            let (a, b, c) = (p(k - 1), p(k), p(k + 1));
+            let t1 = (b - a).normalize();
+            let t2 = (c - b).normalize();
+            let bend = t2 - t1; // points to the inside of the kink
+            if bend.norm() < 1e-6 {
+                continue; // straight part: no kink (κ·L < 1e-6)
+            }
+            // 5 cm to the outside: the gap is 0.05 · |bend| ≈ 0.05 · κ L wide (> 1e-9 tol.)
+            let rc = b - bend.normalize() * 0.05;
+            // the old walk oscillated here: past the end of k − 1, before the start of k
+            assert!(t1.dot(&(rc - a)) > (b - a).norm() + 1e-9);
+            assert!(t2.dot(&(rc - b)) < -1e-9);
+            for hint in [0, k - 1, k, ne - 1] {
+                let (e, xi) = search(&m.mesh, rail, &rc, hint)
+                    .unwrap_or_else(|| panic!("rail {rail} kink {k} hint {hint}: not found"));
+                let at = m.mesh.nodes[line.nodes[e] as usize].position
+                    + (m.mesh.nodes[line.nodes[e + 1] as usize].position
+                        - m.mesh.nodes[line.nodes[e] as usize].position)
+                        * xi;
+                assert!(
+                    (at - b).norm() < 1e-12,
+                    "rail {rail} kink {k} hint {hint}: {e} {xi}"
+                );
+            }
+            checked += 1;
+        }
+        assert!(checked > 100, "only {checked} kinks on rail {rail}");
+    }
 }

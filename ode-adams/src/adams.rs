@@ -198,6 +198,8 @@ impl Coef {
 #[derive(Debug, Clone)]
 pub struct Adams {
     opts: AdamsOptions,
+    /// Per-component absolute tolerances (empty: `opts.atol` for every component).
+    atol_vec: Vec<f64>,
     n: usize,
     st: State,
     wk: Work,
@@ -306,11 +308,47 @@ impl Adams {
         };
         Ok(Self {
             opts,
+            atol_vec: Vec::new(),
             n,
             st,
             wk,
             c: Coef::ZERO,
         })
+    }
+
+    /// Sets one absolute tolerance per component (units of that component), replacing
+    /// [`AdamsOptions::atol`] in the weights `w_i = atol_i + rtol·|y_i|`. For systems whose
+    /// components have different units (positions and velocities). Each must be finite and
+    /// `> 0`; the length must be [`Self::dim`]. Not part of a checkpoint (an option).
+    pub fn set_component_atol(&mut self, atol: &[f64]) -> Result<(), OdeError> {
+        if atol.len() != self.n {
+            return Err(OdeError::DimensionMismatch {
+                what: "component atol",
+                expected: self.n,
+                got: atol.len(),
+            });
+        }
+        if let Some(a) = atol.iter().find(|a| !(a.is_finite() && **a > 0.0)) {
+            return Err(OdeError::InvalidOptions {
+                field: "atol",
+                reason: format!("component tolerances must be finite and > 0, got {a}"),
+            });
+        }
+        self.atol_vec = atol.to_vec();
+        Ok(())
+    }
+
+    /// Fill the error weights `w_i = atol_i + rtol·|y_i|` for the state `y`.
+    fn weights(opts: &AdamsOptions, atol_vec: &[f64], y: &[f64], w: &mut [f64]) {
+        if atol_vec.is_empty() {
+            for (w, y) in w.iter_mut().zip(y) {
+                *w = opts.atol + opts.rtol * y.abs();
+            }
+        } else {
+            for ((w, y), a) in w.iter_mut().zip(y).zip(atol_vec) {
+                *w = a + opts.rtol * y.abs();
+            }
+        }
     }
 
     /// The options this integrator was built with.
@@ -445,9 +483,7 @@ impl Adams {
         st.phi.fill(0.0);
         st.phi[..n].copy_from_slice(&st.yp);
         st.rnd_corr.fill(0.0);
-        for (w, y) in wk.w.iter_mut().zip(&st.y) {
-            *w = self.opts.atol + self.opts.rtol * y.abs();
-        }
+        Self::weights(&self.opts, &self.atol_vec, &st.y, &mut wk.w);
         let fnorm = rms(&st.yp, &wk.w);
         let mut absh = match self.opts.h_initial {
             Some(h0) => h0,
@@ -492,9 +528,7 @@ impl Adams {
         let st = &mut self.st;
         let wk = &mut self.wk;
         let c = &mut self.c;
-        for (w, y) in wk.w.iter_mut().zip(&st.y) {
-            *w = opts.atol + opts.rtol * y.abs();
-        }
+        Self::weights(&opts, &self.atol_vec, &st.y, &mut wk.w);
         let mut ifail = 0u32;
         let mut last_non_finite: Option<(f64, usize)> = None;
         loop {

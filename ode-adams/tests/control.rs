@@ -452,3 +452,45 @@ fn propagated_round_off_control_at_strict_tolerance() {
     );
     assert!(ode.stats().order >= 7);
 }
+
+#[test]
+fn component_tolerances_weight_each_component() {
+    // x'' = -ω² x with ω = 10: the velocity is 10× the position, so a velocity tolerance 10×
+    // the position tolerance weights both alike (the dimensionally consistent choice).
+    let (rtol, atol) = (1e-12, 1e-8);
+    let run = |comp: Option<[f64; 2]>| {
+        let mut sys = Oscillator::new(10.0);
+        let o = AdamsOptions {
+            rtol,
+            atol,
+            ..Default::default()
+        };
+        let mut ode = Adams::new(0.0, &[1.0, 0.0], o).unwrap();
+        if let Some(c) = comp {
+            ode.set_component_atol(&c).unwrap();
+        }
+        ode.advance_to(&mut sys, 1.0).unwrap();
+        (ode.y().to_vec(), ode.stats(), sys.exact(1.0))
+    };
+    // Equal component tolerances are the scalar tolerance, bit for bit (same weights).
+    let (y0, s0, _) = run(None);
+    let (y1, s1, _) = run(Some([atol, atol]));
+    assert_eq!(y0, y1);
+    assert_eq!(s0, s1);
+    // A 10× looser velocity tolerance takes fewer steps, and the error stays within the
+    // accuracy.rs bound 3·steps·tol·(1 + |y|max) of the looser weight for each component.
+    let (y2, s2, exact) = run(Some([atol, 10.0 * atol]));
+    assert!(s2.steps < s0.steps, "{s2:?} vs {s0:?}");
+    let bound = 3.0 * s2.steps as f64 * 10.0 * atol * 11.0;
+    assert!(max_diff(&y2, &exact) <= bound);
+    // Wrong length or a non-positive tolerance is refused.
+    let mut ode = Adams::new(0.0, &[1.0, 0.0], opts(1e-6)).unwrap();
+    assert!(matches!(
+        ode.set_component_atol(&[1e-6]),
+        Err(OdeError::DimensionMismatch { .. })
+    ));
+    assert!(matches!(
+        ode.set_component_atol(&[1e-6, 0.0]),
+        Err(OdeError::InvalidOptions { field: "atol", .. })
+    ));
+}

@@ -35,6 +35,12 @@ pub fn run(a: &Args) -> CmdResult {
                 r.rail_max_abs[2],
                 r.sleeper_max_abs[2]
             );
+            if let Some(w) = &r.window {
+                println!(
+                    "moving window: {} active DOF, {} shifts ({} symbolic factorisations, {} numeric re-factorisations)",
+                    r.active_dof_count, w.shifts, w.symbolic_factorisations, w.numeric_refactorisations
+                );
+            }
             println!("outputs in {}", out.display());
             Ok(())
         }

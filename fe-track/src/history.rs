@@ -1,0 +1,274 @@
+//! Fixed-point time histories of the rails and sleepers (thesis Figs. 3.21–3.28), written the
+//! same way by `railsim fe` ([`crate::fe_case`]) and by the co-simulation FE side
+//! ([`crate::cosim`]), so that Case 1 and Cases 2–3 compare point for point.
+//!
+//! Files and columns (all values total = static + dynamic, global frame, SI):
+//! * `rail_history.csv`: `time_s`, then per rail point
+//!   `rail{R}_s{S}_ux_m, …_uy_m, …_uz_m, …_vx_m_s, …_vy_m_s, …_vz_m_s` (displacement and velocity
+//!   of the rail reference point of rail `R` at centreline arc length `S`, eqs. 3.27–3.34).
+//! * `sleeper_history.csv`: `time_s`, then per sleeper point
+//!   `sleeper_s{S}_node{N}_ux_m, …_uy_m, …_uz_m` (node `N` of the sleeper nearest `S`).
+//!
+//! `S` is printed with Rust's shortest round-trip formatting (`40`, `180.5`).
+
+use crate::error::{FeError, Result};
+use crate::mesh::Mesh;
+use crate::newmark::Newmark;
+use crate::statics::node_values;
+use coupling::RailPoint;
+use serde::{Deserialize, Serialize};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// File name of the rail histories.
+pub const RAIL_HISTORY_CSV: &str = "rail_history.csv";
+/// File name of the sleeper histories.
+pub const SLEEPER_HISTORY_CSV: &str = "sleeper_history.csv";
+
+/// A rail output point.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RailOutputPoint {
+    /// Rail 0 (left) or 1 (right).
+    pub rail: u32,
+    /// Centreline arc length [m], on the meshed rail.
+    pub s: f64,
+}
+
+/// A sleeper output point: the sleeper nearest `s`, node `node` (0 left end … 6 right end).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SleeperOutputPoint {
+    /// Centreline arc length [m].
+    pub s: f64,
+    /// Node index on the sleeper, 0..=6 (1 and 5 are the rail seats).
+    pub node: u32,
+}
+
+/// The history points of a co-simulation FE side (`[track.cosim.output]`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HistorySpec {
+    /// Rail points for `rail_history.csv` (default none).
+    #[serde(default)]
+    pub rail_points: Vec<RailOutputPoint>,
+    /// Sleeper points for `sleeper_history.csv` (default none).
+    #[serde(default)]
+    pub sleeper_points: Vec<SleeperOutputPoint>,
+    /// Write a row every k converged coupling windows (≥ 1, default 1).
+    #[serde(default = "one")]
+    pub every: u64,
+}
+
+fn one() -> u64 {
+    1
+}
+
+impl Default for HistorySpec {
+    fn default() -> Self {
+        HistorySpec {
+            rail_points: Vec::new(),
+            sleeper_points: Vec::new(),
+            every: 1,
+        }
+    }
+}
+
+impl HistorySpec {
+    /// Whether any point is requested.
+    pub fn is_empty(&self) -> bool {
+        self.rail_points.is_empty() && self.sleeper_points.is_empty()
+    }
+
+    /// Mesh-independent checks (`prefix`: field path of the table).
+    pub fn validate(&self, file: &str, prefix: &str) -> Result<()> {
+        if self.every == 0 {
+            return Err(FeError::config(
+                file,
+                format!("{prefix}.every"),
+                "expected ≥ 1",
+            ));
+        }
+        check_points(&self.rail_points, &self.sleeper_points, file, prefix)
+    }
+}
+
+/// Mesh-independent checks of output points: rail 0/1, finite s, sleeper node 0..=6.
+pub fn check_points(
+    rail_points: &[RailOutputPoint],
+    sleeper_points: &[SleeperOutputPoint],
+    file: &str,
+    prefix: &str,
+) -> Result<()> {
+    for (i, p) in rail_points.iter().enumerate() {
+        if p.rail > 1 {
+            return Err(FeError::config(
+                file,
+                format!("{prefix}.rail_points[{i}].rail"),
+                "expected 0 (left) or 1 (right)",
+            ));
+        }
+        if !p.s.is_finite() {
+            return Err(FeError::config(
+                file,
+                format!("{prefix}.rail_points[{i}].s"),
+                "expected a finite arc length [m]",
+            ));
+        }
+    }
+    for (i, p) in sleeper_points.iter().enumerate() {
+        if p.node > 6 {
+            return Err(FeError::config(
+                file,
+                format!("{prefix}.sleeper_points[{i}].node"),
+                "expected 0..=6",
+            ));
+        }
+        if !p.s.is_finite() {
+            return Err(FeError::config(
+                file,
+                format!("{prefix}.sleeper_points[{i}].s"),
+                "expected a finite arc length [m]",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Check the points against the mesh (rail points on the meshed rail) and resolve the sleeper
+/// points to global node indices.
+pub fn resolve_points(
+    mesh: &Mesh,
+    rail_points: &[RailOutputPoint],
+    sleeper_points: &[SleeperOutputPoint],
+    file: &str,
+    prefix: &str,
+) -> Result<Vec<usize>> {
+    check_points(rail_points, sleeper_points, file, prefix)?;
+    for (i, p) in rail_points.iter().enumerate() {
+        let line = &mesh.rails[p.rail as usize];
+        if line.s.is_empty() || !(p.s >= line.s[0] && p.s <= line.s[line.s.len() - 1]) {
+            return Err(FeError::config(
+                file,
+                format!("{prefix}.rail_points[{i}].s"),
+                format!("s = {} m is off the meshed rail", p.s),
+            ));
+        }
+    }
+    let mut nodes = Vec::with_capacity(sleeper_points.len());
+    for (i, p) in sleeper_points.iter().enumerate() {
+        let k = mesh.sleeper_nearest(p.s).ok_or_else(|| {
+            FeError::config(
+                file,
+                format!("{prefix}.sleeper_points[{i}].s"),
+                "the track has no sleepers",
+            )
+        })?;
+        nodes.push(mesh.sleepers[k].nodes[p.node as usize] as usize);
+    }
+    Ok(nodes)
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> FeError + '_ {
+    move |source| FeError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Writer of `rail_history.csv` and `sleeper_history.csv` (module docs). No allocation per row
+/// once the line buffer has grown to a row.
+#[derive(Debug)]
+pub struct HistoryWriter {
+    rail_pts: Vec<RailPoint>,
+    sleeper_nodes: Vec<usize>,
+    rail: std::io::BufWriter<std::fs::File>,
+    sleeper: std::io::BufWriter<std::fs::File>,
+    rail_path: PathBuf,
+    sleeper_path: PathBuf,
+    line: String,
+}
+
+impl HistoryWriter {
+    /// Create both files in `dir` and write their headers. `sleeper_nodes` are the resolved
+    /// nodes of `sleeper_points` ([`resolve_points`]).
+    pub fn create(
+        dir: &Path,
+        rail_points: &[RailOutputPoint],
+        sleeper_points: &[SleeperOutputPoint],
+        sleeper_nodes: Vec<usize>,
+    ) -> Result<HistoryWriter> {
+        let rail_path = dir.join(RAIL_HISTORY_CSV);
+        let sleeper_path = dir.join(SLEEPER_HISTORY_CSV);
+        let open = |p: &Path| -> Result<std::io::BufWriter<std::fs::File>> {
+            Ok(std::io::BufWriter::new(
+                std::fs::File::create(p).map_err(io_err(p))?,
+            ))
+        };
+        let mut rail = open(&rail_path)?;
+        let mut sleeper = open(&sleeper_path)?;
+        let mut h = String::from("time_s");
+        for p in rail_points {
+            for q in ["ux_m", "uy_m", "uz_m", "vx_m_s", "vy_m_s", "vz_m_s"] {
+                h.push_str(&format!(",rail{}_s{}_{q}", p.rail, p.s));
+            }
+        }
+        writeln!(rail, "{h}").map_err(io_err(&rail_path))?;
+        let mut h = String::from("time_s");
+        for p in sleeper_points {
+            for q in ["ux_m", "uy_m", "uz_m"] {
+                h.push_str(&format!(",sleeper_s{}_node{}_{q}", p.s, p.node));
+            }
+        }
+        writeln!(sleeper, "{h}").map_err(io_err(&sleeper_path))?;
+        Ok(HistoryWriter {
+            rail_pts: rail_points
+                .iter()
+                .map(|p| RailPoint {
+                    rail: p.rail,
+                    _pad: 0,
+                    s: p.s,
+                    offset: [0.0; 2],
+                })
+                .collect(),
+            sleeper_nodes,
+            rail,
+            sleeper,
+            rail_path,
+            sleeper_path,
+            line: String::with_capacity(4096),
+        })
+    }
+
+    /// Append one row of each file for the current state of `nm` (time `nm.time()`).
+    pub fn write(&mut self, nm: &Newmark) -> Result<()> {
+        use std::fmt::Write as _;
+        let t = nm.time();
+        self.line.clear();
+        let _ = write!(self.line, "{t:.9e}");
+        for p in &self.rail_pts {
+            let k = nm.rail_kinematics(p)?;
+            for v in k.displacement.iter().chain(&k.velocity) {
+                let _ = write!(self.line, ",{v:.9e}");
+            }
+        }
+        writeln!(self.rail, "{}", self.line).map_err(io_err(&self.rail_path))?;
+        self.line.clear();
+        let _ = write!(self.line, "{t:.9e}");
+        let sys = &nm.model().system;
+        for &n in &self.sleeper_nodes {
+            let u = node_values(sys, nm.displacement(), n);
+            for v in &u[..3] {
+                let _ = write!(self.line, ",{v:.9e}");
+            }
+        }
+        writeln!(self.sleeper, "{}", self.line).map_err(io_err(&self.sleeper_path))?;
+        Ok(())
+    }
+
+    /// Flush both files.
+    pub fn flush(&mut self) -> Result<()> {
+        self.rail.flush().map_err(io_err(&self.rail_path))?;
+        self.sleeper.flush().map_err(io_err(&self.sleeper_path))
+    }
+}

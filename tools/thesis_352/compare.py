@@ -1,0 +1,162 @@
+#!/usr/bin/env python3
+"""Thesis §3.5.2 comparison: Cases 1-3 on the realistic curved track (Figs. 3.21-3.28).
+
+Dev tooling only (never a runtime dependency of railsim). Reads the `rail_history.csv` and
+`sleeper_history.csv` that `railsim fe` (Case 1) and the co-simulation FE side (Cases 2, 3)
+write at the four thesis locations, and writes:
+
+* `fig_vertical_<loc>.png`, `fig_lateral_<loc>.png`: rail displacement vs time at each location
+  for every case, both rails, plus the differences of Cases 2 and 3 against Case 1 in percent of
+  the Case 1 peak (the thesis' panels (b)), over the thesis' sampling intervals;
+* `results.md` and `results.json`: peaks per case, rail and location, and the differences.
+
+Lateral displacement is the component along the rail's lateral unit vector n (pointing left,
+horizontal part), from the global (ux, uy) with the design heading of the layout in
+`configs/tracks/curved-thesis-approx.toml` (θ(s) = ∫κ ds, straight 130 m, clothoid 120 m to
+κ = -0.0023 1/m, circle 600 m, clothoid 120 m, straight 130 m); vertical is uz (global z up,
+the cant rotation of n is ignored: at 0.10 m cant over 1.7 m, cos 3.4° = 0.998).
+
+Usage: compare.py --case1 DIR --case2 DIR --case3 DIR --out DIR
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+
+LAYOUT = [("straight", 130.0, 0.0, 0.0), ("clothoid", 120.0, 0.0, -0.0023),
+          ("circular", 600.0, -0.0023, -0.0023), ("clothoid", 120.0, -0.0023, 0.0),
+          ("straight", 130.0, 0.0, 0.0)]
+
+# Thesis sampling locations (s of the output points of configs/cases/thesis-3-5-2-case*.toml),
+# chosen so that the leading axle (s = 40 m at t = 0, 20 m/s) passes them at the thesis'
+# sampling times t = (s - 40)/20 = 0.5, 8, 27, 45.5 s (Figs. 3.21-3.28).
+START_S, SPEED = 40.0, 20.0
+LOCATIONS = [("before-first-transition", 50.0), ("first-transition", 200.0),
+             ("curve", 580.0), ("second-transition", 950.0)]
+
+
+def heading(s):
+    """Design heading θ(s) [rad] = ∫0^s κ ds for the piecewise-linear curvature of LAYOUT."""
+    th, s0 = 0.0, 0.0
+    for _, length, k0, k1 in LAYOUT:
+        ds = min(max(s - s0, 0.0), length)
+        th += k0 * ds + 0.5 * (k1 - k0) * ds * ds / length
+        s0 += length
+    return th
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        r = csv.reader(f)
+        head = next(r)
+        cols = {h: [] for h in head}
+        for row in r:
+            for h, v in zip(head, row):
+                cols[h].append(float(v))
+    return cols
+
+
+def find(cols, rail, s, q):
+    for k in cols:
+        if k.startswith(f"rail{rail}_s") and k.endswith(f"_{q}"):
+            mid = k[len(f"rail{rail}_s"):-len(f"_{q}")]
+            if abs(float(mid) - s) < 1e-6:
+                return cols[k]
+    raise KeyError(f"no column rail{rail}_s{s}_{q}")
+
+
+def series(cols, rail, s):
+    ux, uy, uz = (find(cols, rail, s, q) for q in ("ux_m", "uy_m", "uz_m"))
+    th = heading(s)
+    nx, ny = -math.sin(th), math.cos(th)
+    lat = [a * nx + b * ny for a, b in zip(ux, uy)]
+    return cols["time_s"], uz, lat
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    for c in ("case1", "case2", "case3"):
+        ap.add_argument(f"--{c}")
+    ap.add_argument("--out", required=True)
+    a = ap.parse_args()
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    os.makedirs(a.out, exist_ok=True)
+    cases = {}
+    for name, label in (("case1", "Case 1 moving loads"), ("case2", "Case 2 vehicle forces (rigid-track vehicle, replayed)"),
+                        ("case3", "Case 3 coupled")):
+        d = getattr(a, name)
+        if d:
+            cases[name] = (label, read_csv(os.path.join(d, "rail_history.csv")))
+    if "case1" not in cases:
+        sys.exit("compare.py: --case1 is required (the reference of the percentage panels)")
+    results = {}
+    styles = {"case1": "-", "case2": "--", "case3": ":"}
+    for loc, s in LOCATIONS:
+        res = results.setdefault(loc, {"s_m": s})
+        for comp, idx in (("vertical", 1), ("lateral", 2)):
+            fig, ax = plt.subplots(1, 2, figsize=(12, 4.2))
+            ref = {}
+            for rail in (0, 1):
+                t1, z1, y1 = series(cases["case1"][1], rail, s)
+                ref[rail] = (t1, z1 if idx == 1 else y1)
+            # time window: from 1 s before the leading axle reaches the point until 1 s after
+            # the trailing axle (21.56 m behind) has passed it
+            tc = (s - START_S) / SPEED
+            lo, hi = max(0.0, tc - 1.0), tc + 21.56 / SPEED + 1.0
+            for name, (label, cols) in cases.items():
+                for rail in (0, 1):
+                    t, z, y = series(cols, rail, s)
+                    u = z if idx == 1 else y
+                    sel = [(ti, ui) for ti, ui in zip(t, u) if lo <= ti <= hi]
+                    if not sel:
+                        continue
+                    ts, us = zip(*sel)
+                    rn = "left" if rail == 0 else "right"
+                    ax[0].plot(ts, [v * 1e3 for v in us], styles[name],
+                               label=f"{label.split(' ')[0]} {label.split(' ')[1]} {rn}")
+                    peak = max(us, key=abs)
+                    res[f"{name}.{rn}.{comp}_peak_m"] = peak
+                    if name != "case1":
+                        tr, ur = ref[rail]
+                        m = {round(ti, 9): ui for ti, ui in zip(tr, ur)}
+                        rpk = abs(max((ui for ti, ui in zip(tr, ur) if lo <= ti <= hi), key=abs))
+                        diff = [(ti, 100.0 * (ui - m[round(ti, 9)]) / rpk) for ti, ui in sel
+                                if round(ti, 9) in m]
+                        if diff:
+                            td, dd = zip(*diff)
+                            ax[1].plot(td, dd, styles[name], label=f"{name} − case1, {rn}")
+                            res[f"{name}.{rn}.{comp}_max_diff_pct_of_case1_peak"] = max(dd, key=abs)
+            ax[0].set_xlabel("time [s]")
+            ax[0].set_ylabel(f"{comp} rail displacement [mm]")
+            ax[0].set_title(f"{loc} (s = {s:g} m)")
+            ax[0].legend(fontsize=7)
+            ax[0].grid(True)
+            ax[1].set_xlabel("time [s]")
+            ax[1].set_ylabel("difference [% of Case 1 peak]")
+            ax[1].grid(True)
+            if ax[1].lines:
+                ax[1].legend(fontsize=7)
+            fig.tight_layout()
+            fig.savefig(os.path.join(a.out, f"fig_{comp}_{loc}.png"), dpi=110)
+            plt.close(fig)
+    with open(os.path.join(a.out, "results.json"), "w") as f:
+        json.dump(results, f, indent=1, sort_keys=True)
+    with open(os.path.join(a.out, "results.md"), "w") as f:
+        f.write("| location | s [m] | quantity | " + " | ".join(cases) + " |\n")
+        f.write("|---|---|---|" + "---|" * len(cases) + "\n")
+        for loc, s in LOCATIONS:
+            r = results[loc]
+            for comp in ("vertical", "lateral"):
+                for rn in ("left", "right"):
+                    vals = [r.get(f"{c}.{rn}.{comp}_peak_m") for c in cases]
+                    cells = ["—" if v is None else f"{v * 1e3:.3f} mm" for v in vals]
+                    f.write(f"| {loc} | {s:g} | {rn} {comp} peak | " + " | ".join(cells) + " |\n")
+    print(json.dumps(results, indent=1, sort_keys=True))
+
+
+if __name__ == "__main__":
+    main()
