@@ -28,6 +28,7 @@
 //! output_interval_s = 0.005           # CSV sample interval [s]; default 0.005 (200 Hz)
 //! rtol = 1e-5                         # integrator tolerances (defaults 1e-5, 1e-6)
 //! atol = 1e-6
+//! velocity_atol = 1e-6                # on velocities (m/s, rad/s), default 1e-6
 //! [simulation.derailment]             # optional; see DerailmentCriteria
 //! ```
 //!
@@ -101,6 +102,10 @@ pub struct SimulationSection {
     /// Integrator absolute tolerance; default 1e-6.
     #[serde(default = "d_atol")]
     pub atol: f64,
+    /// Integrator absolute tolerance on velocities (m/s, rad/s); default 1e-6 (see
+    /// [`SimOptions::velocity_atol`] for why it is not looser).
+    #[serde(default = "d_vatol")]
+    pub velocity_atol: f64,
     /// Derailment criteria (defaults: see [`DerailmentCriteria`]).
     #[serde(default)]
     pub derailment: DerailmentCriteria,
@@ -114,6 +119,9 @@ fn d_rtol() -> f64 {
 }
 fn d_atol() -> f64 {
     1e-6
+}
+fn d_vatol() -> f64 {
+    SimOptions::default().velocity_atol
 }
 
 /// A whole `kind = "vehicle"` case file.
@@ -273,6 +281,7 @@ pub fn case_options(c: &VehicleCase) -> SimOptions {
     SimOptions {
         rtol: c.simulation.rtol,
         atol: c.simulation.atol,
+        velocity_atol: c.simulation.velocity_atol,
         output_interval: c.simulation.output_interval_s,
         derailment: c.simulation.derailment,
         settle_contact: true,

@@ -56,6 +56,9 @@ pub struct WheelsetContactOut {
     pub patches: [PatchOut; 4],
     /// Number of valid patches.
     pub count: usize,
+    /// Centreline arc length of the wheelset found by the evaluation [m] (models with
+    /// [`ContactModel::finds_sections`]).
+    pub s: f64,
 }
 
 /// What the vehicle needs from a wheel-rail contact model.
@@ -78,6 +81,15 @@ pub trait ContactModel: std::fmt::Debug + Send {
 
     /// Half the lateral distance between the nominal rolling circles, e0 [m].
     fn nominal_half_distance(&self) -> f64;
+
+    /// Whether [`Self::evaluate`] finds the rail sections itself from any nearby `s_hint` and
+    /// reports the wheelset's arc length in [`WheelsetContactOut::s`]. Then
+    /// [`VehicleSim`](crate::VehicleSim) passes the arc length of the previous evaluation as
+    /// the hint instead of projecting the wheelset centre first. Default `false` (the hint is
+    /// the exact projection of the centre on rail 0).
+    fn finds_sections(&self) -> bool {
+        false
+    }
 }
 
 /// Parameters of the conical reference contact.

@@ -80,6 +80,36 @@ impl RailDeformation for WindowRails {
     }
 }
 
+/// The rail cross-section's motion at the rail reference point, from the kinematics the FE
+/// returned at a contact point.
+///
+/// The FE gives the displacement of the contact point itself, `u_c = u_ref + θ × e` (the
+/// rail cross-section is rigid in the Euler–Bernoulli element, `fe_track::rail_point`), with
+/// `e = n·offset_lat + b·offset_vert` the point's offset from the rail reference point in the
+/// rail frame. The contact model moves the rail *profile*: it translates it by the
+/// displacement of its reference point and rolls it by `θ` about that point. Passing `u_c`
+/// instead counted the roll twice and made the rail position seen by a wheel depend on which
+/// of its contact patches came first: when a wheel's tread patch vanished in a two-point
+/// contact zone (thesis §3.5.2 Case 3, window 4948), the flange-root patch 30 mm away became
+/// the first, the rail "moved" by θ × Δe ≈ 30 µm and the wheel load jumped 57 → 16 kN.
+/// Velocities are kept at the contact point (the rotation rate is not in the coupling
+/// contract; `ω × e` is ~1e-4 of the rail velocity here).
+fn rail_reference_motion(
+    track: &track_geometry::TrackGeometry,
+    p: &ContactLoad,
+    r: &RailKinematics,
+) -> RailKinematics {
+    let f = track.rail_frame(p.point.rail, p.point.s);
+    let e = f.n * p.point.offset[0] + f.b * p.point.offset[1];
+    let th = nalgebra::Vector3::from(r.rotation);
+    let u = nalgebra::Vector3::from(r.displacement) - th.cross(&e);
+    RailKinematics {
+        displacement: [u.x, u.y, u.z],
+        rotation: r.rotation,
+        velocity: r.velocity,
+    }
+}
+
 /// The MB vehicle side of a co-simulation.
 #[derive(Debug)]
 pub struct MbVehicleSide {
@@ -279,7 +309,9 @@ impl VehicleSide for MbVehicleSide {
         for (p, r) in points.iter().zip(rails) {
             let k = (p.wheel, p.point.rail);
             if lookup(&self.rails.end, k).is_none() {
-                self.rails.end.push((k, *r));
+                self.rails
+                    .end
+                    .push((k, rail_reference_motion(&self.sim.core.track, p, r)));
             }
         }
         self.sim
@@ -353,5 +385,61 @@ mod tests {
         // No guess for (1, 1): it keeps its value at t_n; unknown pairs are undeformed.
         assert_eq!(r.at(1, 1, 5.0, 0.1001), kin(-2e-3, 0.1));
         assert_eq!(r.at(1, 0, 5.0, 0.1001), RailKinematics::default());
+    }
+
+    /// Regression (thesis §3.5.2 Case 3 stopped at window 4948 when a wheel's tread patch
+    /// vanished): the two contact patches of one wheel must give the same rail motion to the
+    /// contact model. The FE returns `u_c = u_ref + θ × e` at each patch (rigid rail
+    /// cross-section); converting back must recover `u_ref` from either patch, on a canted
+    /// curve (where n and b are not the global axes), to rounding.
+    #[test]
+    fn both_patches_of_a_wheel_give_the_same_rail_reference_motion() {
+        let layout: track_geometry::LayoutConfig = toml::from_str(
+            r#"
+            rail_spacing_m = 1.5
+            [[elements]]
+            type = "circular"
+            length_m = 50.0
+            curvature_per_m = -0.0023
+            cant_m = 0.10
+            "#,
+        )
+        .unwrap();
+        let track = track_geometry::TrackGeometry::from_layout(&layout).unwrap();
+        let u_ref = nalgebra::Vector3::new(1.2e-4, -2.3e-4, -1.1e-3);
+        let th = nalgebra::Vector3::new(2.0e-3, -4.0e-4, 6.0e-4);
+        let mut got = Vec::new();
+        for offset in [[0.004, -0.0005], [-0.031, -0.012]] {
+            let point = coupling::RailPoint {
+                rail: 0,
+                _pad: 0,
+                s: 20.0,
+                offset,
+            };
+            let f = track.rail_frame(0, point.s);
+            let e = f.n * offset[0] + f.b * offset[1];
+            let u_c = u_ref + th.cross(&e);
+            let load = ContactLoad {
+                wheel: 0,
+                patch: got.len() as u32,
+                point,
+                force: [0.0, 0.0, -5e4],
+                moment: [0.0; 3],
+            };
+            let kin = RailKinematics {
+                displacement: [u_c.x, u_c.y, u_c.z],
+                rotation: [th.x, th.y, th.z],
+                velocity: [0.0, 0.0, -0.01],
+            };
+            got.push(rail_reference_motion(&track, &load, &kin));
+        }
+        for g in &got {
+            for c in 0..3 {
+                // |u| ~ 1e-3 m: rounding of one cross product and one subtraction ~1e-19 m
+                assert!((g.displacement[c] - u_ref[c]).abs() < 1e-15, "{g:?}");
+            }
+        }
+        // Before the fix the contact-point displacements themselves were used: they differ
+        // by θ × Δe ≈ 2e-3 × 0.035 = 7e-5 m here, far above the bound.
     }
 }

@@ -60,8 +60,16 @@ impl Default for DerailmentCriteria {
 pub struct SimOptions {
     /// Relative tolerance of the integrator [-]. Default 1e-5.
     pub rtol: f64,
-    /// Absolute tolerance of the integrator (m, m/s, rad/s) [-]. Default 1e-6.
+    /// Absolute tolerance of the integrator on the position-level components (m, and the
+    /// dimensionless Euler parameters) [-]. Default 1e-6.
     pub atol: f64,
+    /// Absolute tolerance of the integrator on the velocity-level components (m/s, rad/s).
+    /// Default 1e-6, like `atol`. On rigid track this tolerance on the wheelsets' vertical and
+    /// roll velocities (the lightly damped 150–250 Hz wheelset-on-Hertz modes) sets the step
+    /// size. Measured on `vehicle-mbv1-straight` (first 3 s, against a reference run at
+    /// rtol 1e-8, atol 1e-9): 1e-5 saves 35 % of the steps but raises the largest wheel-load
+    /// (Q) error from 0.6 kN to 2.5 kN, 1e-4 to 15 kN; so the default is not loosened.
+    pub velocity_atol: f64,
     /// Output interval [s] (0 = no sampled outputs). Default 0.005 s (200 Hz, the EN 14363
     /// minimum for random sampling).
     pub output_interval: f64,
@@ -83,6 +91,7 @@ impl Default for SimOptions {
         SimOptions {
             rtol: 1e-5,
             atol: 1e-6,
+            velocity_atol: 1e-6,
             output_interval: 0.005,
             derailment: DerailmentCriteria::default(),
             settle_contact: true,
@@ -107,6 +116,7 @@ impl SimOptions {
         };
         chk("rtol", self.rtol, 1e-12, 1e-2)?;
         chk("atol", self.atol, 1e-14, 1e-2)?;
+        chk("velocity_atol", self.velocity_atol, 1e-14, 1.0)?;
         chk("output_interval", self.output_interval, 0.0, 10.0)?;
         let d = &self.derailment;
         chk("derailment.nadal_limit", d.nadal_limit, 0.1, 10.0)?;
@@ -126,6 +136,83 @@ impl SimOptions {
             0.01,
         )
     }
+}
+
+/// Initial frames of the bodies that ride on others, so that a run may start inside a curve
+/// or transition with unstrained suspensions.
+///
+/// A rigid body carried at two points (a bogie on its two wheelsets, the carbody on its two
+/// bogies) cannot follow a curved centreline: its reference line is the *chord* between its
+/// supports. Placing it on the centreline at its own arc length instead offsets its ends from
+/// the supports by the versine `L²/(2R)` (45 mm for the 19 m bogie spacing of benchmark
+/// vehicle 1 on R = 1000 m), which the suspension would see as a large initial deflection.
+/// Here each bogie's track point is the point of the chord between its wheelsets' centreline
+/// points at the bogie's longitudinal position (linear interpolation along the chord), and the
+/// carbody's likewise between the bogies' track points; the x axis is the chord direction, z
+/// the mean of the supports' `b` made normal to it (cant), y = z × x. `None` for wheelsets and
+/// for bodies without two supports (placed on the centreline at their own arc length). On a
+/// straight track this is the centreline placement.
+fn chord_frames(
+    layout: &Layout,
+    nominal: &[Vector3<f64>],
+    track: &TrackGeometry,
+    start_s: f64,
+) -> Vec<Option<track_geometry::RailFrame>> {
+    let mut out: Vec<Option<track_geometry::RailFrame>> = vec![None; nominal.len()];
+    // Track point and frame of each body: wheelsets on the centreline at their arc length.
+    let centre = |i: usize| track.centreline_frame(start_s + nominal[i].x);
+    let chord =
+        |x: f64, a: (f64, track_geometry::RailFrame), b: (f64, track_geometry::RailFrame)| {
+            let ((xa, fa), (xb, fb)) = if a.0 >= b.0 { (a, b) } else { (b, a) };
+            let d = fa.position - fb.position;
+            let len = d.norm();
+            if !(xa > xb && len > 0.0) {
+                return None;
+            }
+            let t = d / len;
+            let lam = (x - xb) / (xa - xb);
+            let position = fb.position + d * lam;
+            let bm = fa.b + fb.b;
+            let b = (bm - t * t.dot(&bm)).normalize();
+            let n = b.cross(&t);
+            Some(track_geometry::RailFrame {
+                s: fb.s + (fa.s - fb.s) * lam,
+                position,
+                t,
+                n,
+                b,
+            })
+        };
+    // The two supports of `i` among `cands`: the nearest in front and behind (by nominal x).
+    let supports = |i: usize, cands: &[usize]| {
+        let x = nominal[i].x;
+        let front = cands
+            .iter()
+            .filter(|&&j| nominal[j].x > x)
+            .min_by(|&&a, &&b| nominal[a].x.total_cmp(&nominal[b].x))
+            .copied();
+        let rear = cands
+            .iter()
+            .filter(|&&j| nominal[j].x < x)
+            .max_by(|&&a, &&b| nominal[a].x.total_cmp(&nominal[b].x))
+            .copied();
+        front.zip(rear)
+    };
+    let frame_of = |j: usize, out: &[Option<track_geometry::RailFrame>]| {
+        (nominal[j].x, out[j].unwrap_or_else(|| centre(j)))
+    };
+    for &bg in &layout.bogies {
+        if let Some((f, r)) = supports(bg, &layout.wheelsets) {
+            out[bg] = chord(nominal[bg].x, frame_of(f, &out), frame_of(r, &out));
+        }
+    }
+    if let Some((cb, _, _)) = &layout.carbody {
+        let cb = *cb;
+        if let Some((f, r)) = supports(cb, &layout.bogies) {
+            out[cb] = chord(nominal[cb].x, frame_of(f, &out), frame_of(r, &out));
+        }
+    }
+    out
 }
 
 /// Which bodies are what, for outputs and contact.
@@ -186,8 +273,12 @@ impl OutputTable {
                 if i > 0 {
                     line.push(',');
                 }
-                use std::fmt::Write as _;
-                let _ = write!(line, "{v:.9e}");
+                // No value (contact position / creepage of a wheel without contact, stored as
+                // NaN in memory) is an empty field, never the text `NaN`.
+                if v.is_finite() {
+                    use std::fmt::Write as _;
+                    let _ = write!(line, "{v:.9e}");
+                }
             }
             writeln!(w, "{line}").map_err(err)?;
         }
@@ -230,6 +321,7 @@ pub struct VehicleCheckpoint {
     monitor: Vec<WheelMonitor>,
     loads: Vec<ContactLoad>,
     s_hint: Vec<f64>,
+    r_hint: Vec<Vector3<f64>>,
     last_monitor_t: f64,
     output_evals: u64,
 }
@@ -242,6 +334,8 @@ pub(crate) struct Core {
     contact: Box<dyn ContactModel>,
     pub(crate) track: Arc<TrackGeometry>,
     pub(crate) s_hint: Vec<f64>,
+    /// Wheelset centres at the evaluation that gave `s_hint` [m] (for the next hint).
+    pub(crate) r_hint: Vec<Vector3<f64>>,
     pub(crate) contact_out: Vec<WheelsetContactOut>,
 }
 
@@ -257,17 +351,29 @@ impl Core {
         self.mb.clear_forces();
         self.mb.apply_force_elements();
         let len = self.track.length();
+        let finds = self.contact.finds_sections();
         for (k, &b) in self.layout.wheelsets.iter().enumerate() {
             let kin = *self.mb.kin(b);
-            let proj = self.track.project(0, &kin.r, self.s_hint[k]);
-            let s = proj.s;
+            let off_track = |s: f64| VehicleError::OffTrack {
+                time: t,
+                wheelset: k as u32,
+                s,
+                length: len,
+            };
+            // The contact model projects each wheel on its rail itself: the arc length of the
+            // previous evaluation (checkpointed) is a hint close enough for its Newton
+            // iteration, which saves a projection of the centre per wheelset and evaluation.
+            let s = if finds {
+                // First-order update along the wheelset's own x axis (within a few mrad of
+                // the track tangent): moves the hint by V·Δt to within ~0.1 µm, so that each
+                // wheel's projection converges in one or two iterations.
+                let ex: Vector3<f64> = kin.a.column(0).into();
+                self.s_hint[k] + (kin.r - self.r_hint[k]).dot(&ex)
+            } else {
+                self.track.project(0, &kin.r, self.s_hint[k]).s
+            };
             if !(s > 0.0 && s < len && s.is_finite()) {
-                return Err(VehicleError::OffTrack {
-                    time: t,
-                    wheelset: k as u32,
-                    s,
-                    length: len,
-                });
+                return Err(off_track(s));
             }
             self.s_hint[k] = s;
             let st = ContactState {
@@ -292,6 +398,14 @@ impl Core {
                     message,
                 })?;
             let out = &self.contact_out[k];
+            if finds {
+                let s = out.s;
+                if !(s > 0.0 && s < len && s.is_finite()) {
+                    return Err(off_track(s));
+                }
+                self.s_hint[k] = s;
+                self.r_hint[k] = kin.r;
+            }
             self.mb.apply_wrench(b, out.force, out.moment);
         }
         self.mb.solve(t, y, dydt)
@@ -469,11 +583,17 @@ impl VehicleSim {
                 ));
             }
         }
-        // Place every body on the track at its own arc length.
+        // Place every body on the track at its own arc length; bogies and the carbody on the
+        // chord of what carries them (see `chord_frames`).
+        let chords = chord_frames(&layout, nominal, &track, start_s);
         let mut y = vec![0.0; mb.dim()];
         for (i, p) in nominal.iter().enumerate() {
             let s = start_s + p.x;
-            let f = track.centreline_frame(s);
+            let mut f = track.centreline_frame(s);
+            if let Some(c) = chords[i] {
+                f.position = c.position;
+                (f.t, f.n, f.b) = (c.t, c.n, c.b);
+            }
             let is_ws = layout.wheelsets.contains(&i);
             // Wheelsets are rolled to the actual cross level of the rails.
             let a = if is_ws {
@@ -509,6 +629,14 @@ impl VehicleSim {
             .iter()
             .map(|&b| start_s + nominal[b].x)
             .collect();
+        let r_hint: Vec<Vector3<f64>> = layout
+            .wheelsets
+            .iter()
+            .map(|&b| {
+                let o = BODY_STATE * b;
+                Vector3::new(y[o], y[o + 1], y[o + 2])
+            })
+            .collect();
         let total_mass: f64 = mb.bodies().iter().map(|b| b.mass).sum();
         let static_wheel_load = total_mass * 9.81 / (2.0 * nw as f64);
         let mut core = Core {
@@ -517,6 +645,7 @@ impl VehicleSim {
             contact,
             track,
             s_hint,
+            r_hint,
             contact_out: vec![WheelsetContactOut::default(); nw],
         };
         if opts.settle_contact {
@@ -532,6 +661,19 @@ impl VehicleSim {
             },
         )
         .map_err(|e| map_ode(e, &core, None))?;
+        let mut adams = adams;
+        let atol: Vec<f64> = (0..y.len())
+            .map(|i| {
+                if i % BODY_STATE < 7 {
+                    opts.atol
+                } else {
+                    opts.velocity_atol
+                }
+            })
+            .collect();
+        adams
+            .set_component_atol(&atol)
+            .map_err(|e| map_ode(e, &core, None))?;
         let names = channel_names(&core.layout);
         let n = y.len();
         let mut sim = VehicleSim {
@@ -630,6 +772,7 @@ impl VehicleSim {
             monitor: self.monitor.clone(),
             loads: self.loads.clone(),
             s_hint: self.core.s_hint.clone(),
+            r_hint: self.core.r_hint.clone(),
             last_monitor_t: self.last_monitor_t,
             output_evals: self.output_evals,
         }
@@ -644,6 +787,7 @@ impl VehicleSim {
         c.monitor.clone_from(&self.monitor);
         c.loads.clone_from(&self.loads);
         c.s_hint.clone_from(&self.core.s_hint);
+        c.r_hint.clone_from(&self.core.r_hint);
         c.last_monitor_t = self.last_monitor_t;
         c.output_evals = self.output_evals;
     }
@@ -657,6 +801,7 @@ impl VehicleSim {
         self.monitor.clone_from(&c.monitor);
         self.loads.clone_from(&c.loads);
         self.core.s_hint.clone_from(&c.s_hint);
+        self.core.r_hint.clone_from(&c.r_hint);
         self.last_monitor_t = c.last_monitor_t;
         self.output_evals = c.output_evals;
     }

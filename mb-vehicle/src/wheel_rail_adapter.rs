@@ -50,6 +50,7 @@ impl ContactModel for WheelRailContact {
             .map_err(|e| e.to_string())?;
         out.force = r.force;
         out.moment = r.moment;
+        out.s = 0.5 * (r.section_s[0] + r.section_s[1]);
         out.count = 0;
         for p in r.patches.iter().flatten() {
             out.patches[out.count] = PatchOut {
@@ -72,5 +73,10 @@ impl ContactModel for WheelRailContact {
 
     fn nominal_half_distance(&self) -> f64 {
         self.model.params.datum_half_distance
+    }
+
+    /// Each wheel's rail section is found by projection from the hint (Newton to 1e-12 m).
+    fn finds_sections(&self) -> bool {
+        true
     }
 }

@@ -194,3 +194,64 @@ fn checkpoint_into_equals_a_fresh_checkpoint() {
     }
     assert_eq!(runs[0], runs[1], "checkpoint_into differs from checkpoint");
 }
+
+#[test]
+fn restore_is_bit_identical_with_the_wheel_rail_contact_on_an_irregular_track() {
+    // The wheel-rail contact finds each wheel's rail section from a hint carried from the
+    // previous evaluation (arc length and centre position, part of the checkpoint): a repeated
+    // window must still give the same bits, here on the benchmark case (ORE B176 low).
+    let loaded = mb_vehicle::case::load_case(
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../configs/cases/vehicle-mbv1-straight.toml"),
+    )
+    .unwrap();
+    let mut s = VehicleSim::with_options(
+        &loaded.vehicle,
+        &loaded.case.contact,
+        &loaded.base,
+        loaded.track.clone(),
+        loaded.case.vehicle.speed_m_s,
+        loaded.case.vehicle.start_s_m,
+        mb_vehicle::case::case_options(&loaded.case),
+    )
+    .unwrap();
+    s.advance_to(0.05, &RigidRails).unwrap();
+    let mut cp = s.checkpoint();
+    s.advance_to(0.1234, &RigidRails).unwrap();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let first = (bits(s.state()), bits(&s.outputs.data), bits(s.wheelset_s()));
+    let steps = s.stats().steps;
+    for _ in 0..2 {
+        s.restore(&cp);
+        s.advance_to(0.1234, &RigidRails).unwrap();
+        let again = (bits(s.state()), bits(&s.outputs.data), bits(s.wheelset_s()));
+        assert_eq!(first, again, "repeated window differs");
+        assert_eq!(s.stats().steps, steps);
+        // Re-checkpoint into the same buffers at the window start for the next repetition.
+        s.restore(&cp);
+        s.checkpoint_into(&mut cp);
+    }
+}
+
+/// A value that is absent (NaN in memory: contact position / creepage of a wheel without
+/// contact) is written as an empty CSV field, never as the text `NaN`.
+#[test]
+fn csv_writes_absent_values_as_empty_fields() {
+    let t = mb_vehicle::sim::OutputTable {
+        names: vec![
+            "time_s".into(),
+            "wheel1L.contact_lateral_m".into(),
+            "x".into(),
+        ],
+        data: vec![0.0, f64::NAN, 1.5, 0.005, -0.01, f64::NAN],
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("t.csv");
+    t.write_csv(&p).unwrap();
+    let text = std::fs::read_to_string(&p).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "time_s,wheel1L.contact_lateral_m,x");
+    assert_eq!(lines[1], "0.000000000e0,,1.500000000e0");
+    assert_eq!(lines[2], "5.000000000e-3,-1.000000000e-2,");
+    assert!(!text.contains("NaN"));
+}

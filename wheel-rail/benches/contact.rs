@@ -52,7 +52,54 @@ fn bench(c: &mut Criterion) {
         });
     }
     group.finish();
+
+    // The contact search alone, one wheel: the bounded scan against the exhaustive grid scan
+    // it replaces (same results bit for bit, see tests/search.rs), measured in the same run.
+    let mut group = c.benchmark_group("wheel_geometry");
+    for (name, y) in [
+        ("centred", 0.0),
+        ("tread_y3mm", 3e-3),
+        ("two_point_y5mm", 5e-3),
+        ("flange_y8mm", 8e-3),
+    ] {
+        let rc = rigid_contact(&model, y, 2.4 * y).expect("rigid contact");
+        let r = Rotation3::from_axis_angle(&Vector3::z_axis(), 2.4 * y)
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), rc.roll);
+        let p = Vector3::new(100.0, y, rc.height - 8e-5);
+        let m = *r.matrix();
+        group.bench_function(format!("bounded_{name}"), |b| {
+            b.iter(|| {
+                model
+                    .wheel_geometry(black_box(&track), &RigidRails, 0, 0, 100.0, &p, &m, 0.0)
+                    .expect("geometry")
+            })
+        });
+        group.bench_function(format!("exhaustive_{name}"), |b| {
+            b.iter(|| {
+                model
+                    .wheel_geometry_exhaustive(
+                        black_box(&track),
+                        &RigidRails,
+                        0,
+                        0,
+                        100.0,
+                        &p,
+                        &m,
+                        0.0,
+                    )
+                    .expect("geometry")
+            })
+        });
+    }
+    group.finish();
 }
 
-criterion_group!(benches, bench);
+criterion_group! {
+    name = benches;
+    // Short runs: the figures are µs-scale and stable; the whole bench stays under a minute.
+    config = Criterion::default()
+        .warm_up_time(std::time::Duration::from_millis(500))
+        .measurement_time(std::time::Duration::from_secs(2));
+    targets = bench
+}
 criterion_main!(benches);

@@ -24,7 +24,15 @@
 //! 3. `g` and its exact derivative are sampled on a lateral grid over the part of the wheel
 //!    profile above the rail head (step
 //!    `search.grid_step`, default 1 mm); every sign change of `g'` from − to + brackets a local
-//!    minimum (ends included when `g` rises inward).
+//!    minimum (ends included when `g` rises inward). The scan is *bounded*: a binary tree over
+//!    the grid intervals holds exact bounds of `F` and `F'` (per cubic piece: end values, slope
+//!    roots, vertex), a sparse table exact bounds of the rail slope over 0.5 mm blocks, and
+//!    interval arithmetic on `g' = (vs + vf F') − (ρh'(y) + tilt)(ls + lf F')` over a node
+//!    proves the sign of `g'` at all its grid points (margin 1e-9), so that only the points of
+//!    undecided nodes are evaluated. It finds exactly the brackets of the exhaustive scan
+//!    ([`WheelsetContactModel::wheel_geometry_exhaustive`], the reference kept for tests and
+//!    benchmarks), so the results are bit-identical (tests/search.rs), for any yaw, roll, rail
+//!    offset and tilt. The wheel profile values at the grid points are tabulated.
 //! 4. Each bracketed minimum is refined by a safeguarded Newton iteration on `g'(S) = 0`
 //!    inside its bracket (exact spline derivatives), converging to ~1e-12 m. The lowest is the
 //!    primary contact; the lowest other minimum at least `search.min_separation` away is the
@@ -184,6 +192,8 @@ pub struct WheelGeometry {
     pub candidates: [Option<ContactGeometry>; 2],
     /// Rail kinematics used for this wheel.
     pub rail: RailKinematics,
+    /// Centreline arc length of the rail section through the wheel's tread datum [m].
+    pub section_s: f64,
 }
 
 /// Result for one contact patch.
@@ -245,6 +255,9 @@ pub struct WheelsetContactResult {
     pub moment: Vector3<f64>,
     /// Patches `(left tread, left flange, right tread, right flange)`.
     pub patches: [Option<PatchResult>; 4],
+    /// Centreline arc length of each wheel's rail section `[left, right]` [m] (their mean is
+    /// the wheelset's arc length, a hint for the next evaluation).
+    pub section_s: [f64; 2],
 }
 
 /// The wheelset contact model: profiles plus parameters.
@@ -260,6 +273,152 @@ pub struct WheelsetContactModel {
     s_lo: f64,
     grid_n: usize,
     grid_h: f64,
+    /// Precomputed search data (profile-only, never changed after construction).
+    search: SearchTables,
+}
+
+/// Per-profile data of the bounded contact search, built once in
+/// [`WheelsetContactModel::new`] and never modified (so results cannot depend on history).
+#[derive(Clone, Debug)]
+struct SearchTables {
+    /// `F, F', F''` at every grid point `S_k = s_lo + h·k`, `k = 0..=grid_n`: the very values
+    /// `WheelProfile::eval` returns there (evaluated with the same expression).
+    grid_f: Vec<crate::spline::Eval>,
+    /// Segment tree over the grid intervals (`leaves` leaves, node 1 = root, children
+    /// `2i, 2i+1`): rigorous `[F_min, F_max, F'_min, F'_max]` over the node's S range.
+    wheel_tree: Vec<[f64; 4]>,
+    leaves: usize,
+    /// Sparse table of rigorous rail slope bounds `[h'_min, h'_max]` over blocks of
+    /// `RAIL_BLOCK` m of the rail profile: level `L` (offset `L·rail_nb`) holds the bounds over
+    /// `2^L` consecutive blocks starting at each block.
+    rail_table: Vec<[f64; 2]>,
+    rail_nb: usize,
+    rail_y0: f64,
+}
+
+/// Width of the rail blocks of the search's slope table [m] (0.5 mm: five spline pieces).
+const RAIL_BLOCK: f64 = 5.0e-4;
+/// Nodes spanning at most this many grid intervals are scanned point by point.
+const SCAN_LEAF: usize = 4;
+/// Size (in grid intervals, a power of two) of the tree nodes the bounded scan starts from.
+const SCAN_START: usize = 8;
+/// Margin of the sign test on the bounded `g'` (dimensionless slope): far above the rounding
+/// of the evaluated `g'` (~1e-15 for slopes of order 1), far below any slope that matters.
+const SIGN_MARGIN: f64 = 1e-9;
+
+impl SearchTables {
+    fn build(wheel: &WheelProfile, rail: &RailProfile, s_lo: f64, h: f64, grid_n: usize) -> Self {
+        let grid_f = (0..=grid_n)
+            .map(|k| wheel.eval(s_lo + h * k as f64))
+            .collect();
+        let leaves = grid_n.next_power_of_two();
+        let empty = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let mut wheel_tree = vec![empty; 2 * leaves];
+        for j in 0..grid_n {
+            let (f, d) = wheel.bounds(s_lo + h * j as f64, s_lo + h * (j + 1) as f64);
+            wheel_tree[leaves + j] = [f[0], f[1], d[0], d[1]];
+        }
+        for i in (1..leaves).rev() {
+            let (a, b) = (wheel_tree[2 * i], wheel_tree[2 * i + 1]);
+            wheel_tree[i] = [
+                a[0].min(b[0]),
+                a[1].max(b[1]),
+                a[2].min(b[2]),
+                a[3].max(b[3]),
+            ];
+        }
+        let (y0, y1) = (rail.y_min(), rail.y_max());
+        let rail_nb = (((y1 - y0) / RAIL_BLOCK).ceil() as usize).max(1);
+        let mut levels = 1;
+        while (1usize << levels) <= rail_nb {
+            levels += 1;
+        }
+        let mut rail_table = vec![[f64::INFINITY, f64::NEG_INFINITY]; levels * rail_nb];
+        for i in 0..rail_nb {
+            let a = y0 + RAIL_BLOCK * i as f64;
+            let b = (y0 + RAIL_BLOCK * (i + 1) as f64).min(y1);
+            rail_table[i] = rail.bounds(a, b).1;
+        }
+        for l in 1..levels {
+            let half = 1usize << (l - 1);
+            for i in 0..rail_nb {
+                let a = rail_table[(l - 1) * rail_nb + i];
+                let b = if i + half < rail_nb {
+                    rail_table[(l - 1) * rail_nb + i + half]
+                } else {
+                    a
+                };
+                rail_table[l * rail_nb + i] = [a[0].min(b[0]), a[1].max(b[1])];
+            }
+        }
+        SearchTables {
+            grid_f,
+            wheel_tree,
+            leaves,
+            rail_table,
+            rail_nb,
+            rail_y0: y0,
+        }
+    }
+
+    /// Rigorous bounds of the rail slope `h'(y)` (as evaluated, linear continuation included)
+    /// for `y ∈ [ya, yb]`.
+    #[inline]
+    fn rail_slope(&self, ya: f64, yb: f64) -> [f64; 2] {
+        let nb = self.rail_nb;
+        // Multiplying by the rounded reciprocal moves u by ~1e-16 relative: covered by the
+        // 1 nm widening of the query interval (crate::model::WheelsetContactModel::dg_sign).
+        let idx = |y: f64| {
+            let u = (y - self.rail_y0) * (1.0 / RAIL_BLOCK);
+            if u <= 0.0 {
+                0
+            } else {
+                (u as usize).min(nb - 1)
+            }
+        };
+        let (i0, i1) = (idx(ya), idx(yb));
+        let len = i1 - i0 + 1;
+        let l = (usize::BITS - 1 - len.leading_zeros()) as usize;
+        let a = self.rail_table[l * nb + i0];
+        let b = self.rail_table[l * nb + i1 + 1 - (1 << l)];
+        [a[0].min(b[0]), a[1].max(b[1])]
+    }
+}
+
+/// Local minima of the gap found by the scan: `(bracket start, grid estimate of g)`, at most
+/// `MAX_MINIMA` (the deepest are kept).
+struct MinimaList {
+    m: [(f64, f64); MAX_MINIMA],
+    n: usize,
+}
+
+impl MinimaList {
+    fn push(&mut self, s: f64, g: f64) {
+        if self.n < MAX_MINIMA {
+            self.m[self.n] = (s, g);
+            self.n += 1;
+        } else if let Some(worst) =
+            (0..MAX_MINIMA).max_by(|&a, &b| self.m[a].1.total_cmp(&self.m[b].1))
+        {
+            if g < self.m[worst].1 {
+                self.m[worst] = (s, g);
+            }
+        }
+    }
+}
+
+/// Which grid scan [`WheelsetContactModel::wheel_geometry`] uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Scan {
+    /// Interval bounds skip the grid points where the sign of `g'` is proven.
+    Bounded,
+    /// Every grid point (the reference).
+    Exhaustive,
 }
 
 /// Per-wheel linear maps of the search (see module docs).
@@ -380,6 +539,7 @@ impl WheelsetContactModel {
         let s_hi = wheel.s_max() - 1e-5;
         let grid_n = (((s_hi - s_lo) / p.grid_step).ceil() as usize).max(4);
         let grid_h = (s_hi - s_lo) / grid_n as f64;
+        let search = SearchTables::build(&wheel, &rail, s_lo, grid_h, grid_n);
         Ok(WheelsetContactModel {
             wheel,
             rail,
@@ -387,6 +547,7 @@ impl WheelsetContactModel {
             s_lo,
             grid_n,
             grid_h,
+            search,
         })
     }
 
@@ -437,7 +598,18 @@ impl WheelsetContactModel {
 
     #[inline]
     fn gap(&self, w: &WheelSetup, s: f64) -> GapEval {
-        let f = self.wheel.eval(s);
+        self.gap_with(w, s, self.wheel.eval(s))
+    }
+
+    /// The gap at grid point `k` (`S = s_lo + h·k`), with the tabulated wheel profile values
+    /// (bit-identical to `gap(w, s_lo + h·k)`).
+    #[inline]
+    fn gap_grid(&self, w: &WheelSetup, k: usize) -> GapEval {
+        self.gap_with(w, self.s_lo + self.grid_h * k as f64, self.search.grid_f[k])
+    }
+
+    #[inline]
+    fn gap_with(&self, w: &WheelSetup, s: f64, f: crate::spline::Eval) -> GapEval {
         let l = w.l0 + w.ls * s + w.lf * f.f;
         let v = w.v0 + w.vs * s + w.vf * f.f;
         let dl = w.ls + w.lf * f.d1;
@@ -479,7 +651,7 @@ impl WheelsetContactModel {
         while k <= k1.min(self.grid_n as i64) {
             let s = self.s_lo + h * k as f64;
             if s > lo && s < hi {
-                m = m.max(self.gap(w, s).g);
+                m = m.max(self.gap_grid(w, k as usize).g);
             }
             k += 1;
         }
@@ -515,6 +687,9 @@ impl WheelsetContactModel {
     }
 
     /// Contact geometry of one wheel (up to two candidates), for any gap sign.
+    ///
+    /// The grid scan is the bounded one (see [`Self::wheel_geometry_exhaustive`] for the
+    /// reference): it gives bit-identical results.
     pub fn wheel_geometry<G: RailGeometry + ?Sized>(
         &self,
         track: &G,
@@ -525,6 +700,215 @@ impl WheelsetContactModel {
         position: &Vector3<f64>,
         rotation: &Matrix3<f64>,
         t: f64,
+    ) -> Result<WheelGeometry, ContactError> {
+        self.wheel_geometry_impl(
+            track,
+            rails,
+            wheelset,
+            side,
+            s_hint,
+            position,
+            rotation,
+            t,
+            Scan::Bounded,
+        )
+    }
+
+    /// As [`Self::wheel_geometry`], with the plain scan that evaluates `g'` at every grid
+    /// point: the reference of the bounded scan (tests, benchmarks). Same result, bit for bit.
+    pub fn wheel_geometry_exhaustive<G: RailGeometry + ?Sized>(
+        &self,
+        track: &G,
+        rails: &dyn RailDeformation,
+        wheelset: u32,
+        side: usize,
+        s_hint: f64,
+        position: &Vector3<f64>,
+        rotation: &Matrix3<f64>,
+        t: f64,
+    ) -> Result<WheelGeometry, ContactError> {
+        self.wheel_geometry_impl(
+            track,
+            rails,
+            wheelset,
+            side,
+            s_hint,
+            position,
+            rotation,
+            t,
+            Scan::Exhaustive,
+        )
+    }
+
+    /// Exhaustive scan of grid points `k_lo..=k_hi` for sign changes − → + of `g'` (ends
+    /// included when `g` rises inward).
+    fn scan_exhaustive(&self, w: &WheelSetup, k_lo: usize, k_hi: usize, list: &mut MinimaList) {
+        let h = self.grid_h;
+        let first = self.gap_grid(w, k_lo);
+        if k_lo == 0 && first.dg > 0.0 {
+            list.push(self.s_lo, first.g);
+        }
+        let (mut g_prev, mut dg_prev) = (first.g, first.dg);
+        for k in k_lo + 1..=k_hi {
+            let e = self.gap_grid(w, k);
+            if dg_prev <= 0.0 && e.dg > 0.0 {
+                list.push(self.s_lo + h * (k - 1) as f64, g_prev.min(e.g));
+            }
+            g_prev = e.g;
+            dg_prev = e.dg;
+        }
+        if k_hi == self.grid_n && dg_prev <= 0.0 {
+            list.push(self.s_lo + h * (self.grid_n - 1) as f64, g_prev);
+        }
+    }
+
+    /// Rigorous sign of `g'` over the S range of grid points `ka..=kb` of wheel tree node
+    /// `node`: `Some(true)` if `g' > 0` everywhere, `Some(false)` if `g' < 0` everywhere, `None`
+    /// if undecided.
+    ///
+    /// With `F ∈ [F₋, F₊]`, `F' ∈ [D₋, D₊]` over the node (exact spline bounds), the lateral
+    /// position `ℓ = l0 + ls·S + lf·F` lies in an interval, hence the rail profile coordinate and
+    /// (sparse table) the rail slope `m = ρ·h'(y) + tilt`; then
+    /// `g' = (vs + vf·F') − m·(ls + lf·F')` is bounded by interval arithmetic.
+    #[inline]
+    fn dg_sign(&self, w: &WheelSetup, node: usize, ka: usize, kb: usize) -> Option<bool> {
+        let [flo, fhi, dlo, dhi] = self.search.wheel_tree[node];
+        let h = self.grid_h;
+        let (sa, sb) = (self.s_lo + h * ka as f64, self.s_lo + h * kb as f64);
+        let span = |c: f64, a: f64, b: f64| {
+            let (x, y) = (c * a, c * b);
+            if x <= y {
+                (x, y)
+            } else {
+                (y, x)
+            }
+        };
+        let (s1, s2) = span(w.ls, sa, sb);
+        let (f1, f2) = span(w.lf, flo, fhi);
+        let (lmin, lmax) = (w.l0 + s1 + f1, w.l0 + s2 + f2);
+        // Rail profile coordinate y = ρ(ℓ − rail_off), widened by 1 nm for the rounding of ℓ.
+        let (ya, yb) = if w.sigma > 0.0 {
+            (lmin - w.rail_off, lmax - w.rail_off)
+        } else {
+            (w.rail_off - lmax, w.rail_off - lmin)
+        };
+        let [hlo, hhi] = self.search.rail_slope(ya - 1e-9, yb + 1e-9);
+        let (m1, m2) = if w.sigma > 0.0 {
+            (hlo + w.tilt, hhi + w.tilt)
+        } else {
+            (-hhi + w.tilt, -hlo + w.tilt)
+        };
+        let (a1, a2) = span(w.vf, dlo, dhi);
+        let (a1, a2) = (w.vs + a1, w.vs + a2);
+        let (b1, b2) = span(w.lf, dlo, dhi);
+        let (b1, b2) = (w.ls + b1, w.ls + b2);
+        let (p1, p2, p3, p4) = (m1 * b1, m1 * b2, m2 * b1, m2 * b2);
+        let mb_lo = p1.min(p2).min(p3.min(p4));
+        let mb_hi = p1.max(p2).max(p3.max(p4));
+        let (glo, ghi) = (a1 - mb_hi, a2 - mb_lo);
+        if glo > SIGN_MARGIN {
+            Some(true)
+        } else if ghi < -SIGN_MARGIN {
+            Some(false)
+        } else {
+            None
+        }
+    }
+
+    /// The bounded scan: the same minima, in the same order and with the same values, as
+    /// [`Self::scan_exhaustive`], but grid points are only evaluated where the sign of `g'` is
+    /// not proven by [`Self::dg_sign`] on the wheel tree's nodes (depth-first, left to right).
+    /// Sign changes can only sit at evaluated points or at the border between runs, where
+    /// both neighbours' gaps are evaluated to form the same estimate as the exhaustive scan.
+    fn scan_bounded(&self, w: &WheelSetup, k_lo: usize, k_hi: usize, list: &mut MinimaList) {
+        let h = self.grid_h;
+        let sk = |k: usize| self.s_lo + h * k as f64;
+        // Last point with known sign: (index, dg > 0, exact g if evaluated).
+        let mut last: Option<(usize, bool, Option<f64>)> = None;
+        // Start from the tree nodes of `SCAN_START` intervals covering the range, left to right
+        // (the levels above are too wide to decide anything on a rail head); below each, a
+        // depth-first search (the stack holds at most two nodes per level).
+        let leaves = self.search.leaves;
+        let size = SCAN_START.min(leaves);
+        let level_first = leaves / size;
+        let mut stack = [(0usize, 0usize, 0usize); 2 * usize::BITS as usize];
+        // Account for point k with sign `pos` (gap `g` if evaluated).
+        let mut visit =
+            |k: usize, pos: bool, g: Option<f64>, last: &mut Option<(usize, bool, Option<f64>)>| {
+                match *last {
+                    None => {
+                        if k_lo == 0 && pos {
+                            let g = g.unwrap_or_else(|| self.gap_grid(w, k).g);
+                            list.push(self.s_lo, g);
+                        }
+                    }
+                    Some((_, lpos, lg)) => {
+                        if !lpos && pos {
+                            let gp = lg.unwrap_or_else(|| self.gap_grid(w, k - 1).g);
+                            let g = g.unwrap_or_else(|| self.gap_grid(w, k).g);
+                            list.push(sk(k - 1), gp.min(g));
+                        }
+                    }
+                }
+                *last = Some((k, pos, g));
+            };
+        for j in k_lo / size..=(k_hi - 1) / size {
+            stack[0] = (level_first + j, j * size, (j + 1) * size);
+            let mut sp = 1;
+            while sp > 0 {
+                sp -= 1;
+                let (node, a, b) = stack[sp];
+                let (ca, cb) = (a.max(k_lo), b.min(k_hi));
+                if ca >= cb {
+                    continue;
+                }
+                let k_first = last.map_or(ca, |l| l.0 + 1).max(ca);
+                if k_first > cb {
+                    continue;
+                }
+                if b - a > SCAN_LEAF {
+                    match self.dg_sign(w, node, ca, cb) {
+                        Some(pos) => {
+                            // Only the first new point can start a sign change; the run ends at cb.
+                            visit(k_first, pos, None, &mut last);
+                            if cb > k_first {
+                                last = Some((cb, pos, None));
+                            }
+                        }
+                        None => {
+                            let mid = (a + b) / 2;
+                            stack[sp] = (2 * node + 1, mid, b);
+                            stack[sp + 1] = (2 * node, a, mid);
+                            sp += 2;
+                        }
+                    }
+                } else {
+                    for k in k_first..=cb {
+                        let e = self.gap_grid(w, k);
+                        visit(k, e.dg > 0.0, Some(e.g), &mut last);
+                    }
+                }
+            }
+        }
+        if let Some((k, pos, g)) = last {
+            if k == self.grid_n && k_hi == self.grid_n && !pos {
+                let g = g.unwrap_or_else(|| self.gap_grid(w, k).g);
+                list.push(sk(self.grid_n - 1), g);
+            }
+        }
+    }
+
+    fn wheel_geometry_impl<G: RailGeometry + ?Sized>(
+        &self,
+        track: &G,
+        rails: &dyn RailDeformation,
+        wheelset: u32,
+        side: usize,
+        s_hint: f64,
+        position: &Vector3<f64>,
+        rotation: &Matrix3<f64>,
+        t: f64,
+        scan: Scan,
     ) -> Result<WheelGeometry, ContactError> {
         let p = &self.params;
         let wheel_id = 2 * wheelset + side as u32;
@@ -546,22 +930,12 @@ impl WheelsetContactModel {
 
         // Grid scan for local minima by sign changes of g'(S) (exact spline derivative), which
         // also catches shallow minima between grid points; ends count when g rises inward.
-        // `minima` holds (bracket start, grid estimate of g); no allocation (fixed array).
-        let mut minima = [(0.0f64, f64::INFINITY); MAX_MINIMA];
-        let mut nmin = 0usize;
-        let h = self.grid_h;
-        let mut push = |s: f64, g: f64, minima: &mut [(f64, f64); MAX_MINIMA]| {
-            if nmin < MAX_MINIMA {
-                minima[nmin] = (s, g);
-                nmin += 1;
-            } else if let Some(worst) =
-                (0..MAX_MINIMA).max_by(|&a, &b| minima[a].1.total_cmp(&minima[b].1))
-            {
-                if g < minima[worst].1 {
-                    minima[worst] = (s, g);
-                }
-            }
+        // No allocation (fixed array).
+        let mut list = MinimaList {
+            m: [(0.0f64, f64::INFINITY); MAX_MINIMA],
+            n: 0,
         };
+        let h = self.grid_h;
         // Scan only the part of the wheel profile that lies over the rail head (kept profile
         // range ± 3 mm): outside it there is no rail to touch. ℓ(S) ≈ l0 + ls·S + lf·F(S), with
         // |F| ≤ 40 mm bounding the lf term.
@@ -586,26 +960,11 @@ impl WheelsetContactModel {
                 (0, self.grid_n)
             }
         };
-        let first = self.gap(&w, self.s_lo + h * k_lo as f64);
-        if k_lo == 0 && first.dg > 0.0 {
-            push(self.s_lo, first.g, &mut minima);
+        match scan {
+            Scan::Bounded => self.scan_bounded(&w, k_lo, k_hi, &mut list),
+            Scan::Exhaustive => self.scan_exhaustive(&w, k_lo, k_hi, &mut list),
         }
-        let (mut g_prev, mut dg_prev) = (first.g, first.dg);
-        for k in k_lo + 1..=k_hi {
-            let e = self.gap(&w, self.s_lo + h * k as f64);
-            if dg_prev <= 0.0 && e.dg > 0.0 {
-                push(self.s_lo + h * (k - 1) as f64, g_prev.min(e.g), &mut minima);
-            }
-            g_prev = e.g;
-            dg_prev = e.dg;
-        }
-        if k_hi == self.grid_n && dg_prev <= 0.0 {
-            push(
-                self.s_lo + h * (self.grid_n - 1) as f64,
-                g_prev,
-                &mut minima,
-            );
-        }
+        let (minima, nmin) = (list.m, list.n);
         if nmin == 0 {
             return Err(ContactError::NoContact { wheel: wheel_id });
         }
@@ -640,13 +999,26 @@ impl WheelsetContactModel {
                 continue;
             }
             let (si, gi) = refined[i];
-            let mut barrier = f64::INFINITY;
+            // Only the nearest deeper minimum on each side matters: a farther one on the same
+            // side spans a superset of grid points with the same end term max(g_i, g_j) = g_i,
+            // so its barrier is at least as high and the minimum over all deeper ones is the
+            // minimum over these two (same value, fewer grid evaluations).
+            let (mut left, mut right): (Option<usize>, Option<usize>) = (None, None);
             for j in 0..nmin {
                 if j == i || !(refined[j].1 < gi || (refined[j].1 == gi && j < i)) {
                     continue;
                 }
-                // Only the nearest deeper minimum on each side matters; a farther one has a
-                // barrier at least as high, so taking the minimum over all deeper ones is exact.
+                let sj = refined[j].0;
+                if sj <= si {
+                    if left.is_none_or(|l| sj > refined[l].0) {
+                        left = Some(j);
+                    }
+                } else if right.is_none_or(|r| sj < refined[r].0) {
+                    right = Some(j);
+                }
+            }
+            let mut barrier = f64::INFINITY;
+            for j in [left, right].into_iter().flatten() {
                 barrier = barrier.min(self.barrier(&w, si, refined[j].0, gi, refined[j].1));
             }
             g_eff[i] = gi.max(gi - barrier);
@@ -709,6 +1081,7 @@ impl WheelsetContactModel {
         Ok(WheelGeometry {
             candidates: out,
             rail: rk,
+            section_s: sec.s,
         })
     }
 
@@ -889,6 +1262,7 @@ impl WheelsetContactModel {
             force: Vector3::zeros(),
             moment: Vector3::zeros(),
             patches: [None; 4],
+            section_s: [s_hint; 2],
         };
         for side in 0..2usize {
             let wheel = 2 * wheelset + side as u32;
@@ -902,6 +1276,7 @@ impl WheelsetContactModel {
                 &state.rotation,
                 t,
             )?;
+            result.section_s[side] = geo.section_s;
             for slot in 0..2 {
                 let Some(c) = geo.candidates[slot] else {
                     continue;

@@ -51,6 +51,11 @@ impl WheelProfile {
     pub fn eval(&self, s: f64) -> Eval {
         self.spline.eval(s)
     }
+    /// Rigorous bounds `([F_min, F_max], [F'_min, F'_max])` over `[s0, s1]` (see
+    /// [`CubicSpline::bounds`]).
+    pub fn bounds(&self, s0: f64, s1: f64) -> ([f64; 2], [f64; 2]) {
+        self.spline.bounds(s0, s1)
+    }
     /// Smallest `S` covered (flange back side) [m].
     pub fn s_min(&self) -> f64 {
         self.spline.x_min()
@@ -108,6 +113,11 @@ impl RailProfile {
     #[inline]
     pub fn eval(&self, y: f64) -> Eval {
         self.spline.eval(y)
+    }
+    /// Rigorous bounds `([h_min, h_max], [h'_min, h'_max])` over `[y0, y1]` (see
+    /// [`CubicSpline::bounds`]).
+    pub fn bounds(&self, y0: f64, y1: f64) -> ([f64; 2], [f64; 2]) {
+        self.spline.bounds(y0, y1)
     }
     /// Gauge-side end of the kept head [m].
     pub fn y_min(&self) -> f64 {

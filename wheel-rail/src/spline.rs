@@ -102,11 +102,14 @@ impl CubicSpline {
         self.xs[self.xs.len() - 1]
     }
 
+    #[inline]
     fn interval(&self, x: f64) -> usize {
         let n = self.xs.len();
         match self.uniform {
             Some(_) => {
-                let i = ((x - self.xs[0]) * self.inv_h).floor();
+                // For a positive value the float-to-integer cast truncates, which equals
+                // `floor` (and avoids a libm call on targets without SSE4.1 rounding).
+                let i = (x - self.xs[0]) * self.inv_h;
                 if i <= 0.0 {
                     0
                 } else {
@@ -142,6 +145,85 @@ impl CubicSpline {
             };
         }
         self.eval_in(self.interval(x), x)
+    }
+
+    /// Rigorous bounds of the value and the slope over `[x0, x1]`, as evaluated by
+    /// [`Self::eval`]: `([f_min, f_max], [d1_min, d1_max])`.
+    ///
+    /// Every cubic piece overlapping the interval (plus one neighbour on each side, because
+    /// `eval` may pick the adjacent piece at a knot through rounding) contributes the exact
+    /// extremes of its polynomial over the overlap: end values, the interior roots of the
+    /// slope for the value, and the vertex of the quadratic slope. Outside the knots the linear
+    /// continuation is included. The result is widened by a relative 1e-12 plus 1e-15 absolute
+    /// to cover the rounding of the evaluation (≲ 1e-15 relative). For the contact search's
+    /// exclusion test (crate::model).
+    pub fn bounds(&self, x0: f64, x1: f64) -> ([f64; 2], [f64; 2]) {
+        let n = self.xs.len();
+        let (x0, x1) = if x0 <= x1 { (x0, x1) } else { (x1, x0) };
+        let mut f = [f64::INFINITY, f64::NEG_INFINITY];
+        let mut d = [f64::INFINITY, f64::NEG_INFINITY];
+        let add = |e: Eval, f: &mut [f64; 2], d: &mut [f64; 2]| {
+            f[0] = f[0].min(e.f);
+            f[1] = f[1].max(e.f);
+            d[0] = d[0].min(e.d1);
+            d[1] = d[1].max(e.d1);
+        };
+        // Linear continuation beyond the ends.
+        if x0 < self.xs[0] {
+            add(self.eval(x0), &mut f, &mut d);
+            add(self.eval(x1.min(self.xs[0])), &mut f, &mut d);
+        }
+        if x1 > self.xs[n - 1] {
+            add(self.eval(x1), &mut f, &mut d);
+            add(self.eval(x0.max(self.xs[n - 1])), &mut f, &mut d);
+        }
+        let lo = x0.max(self.xs[0]);
+        let hi = x1.min(self.xs[n - 1]);
+        if lo <= hi {
+            let i0 = self.interval(lo).saturating_sub(1);
+            let i1 = (self.interval(hi) + 1).min(n - 2);
+            for i in i0..=i1 {
+                // Overlap of piece i with [lo, hi], in local t; neighbour pieces that do not
+                // overlap contribute their value at the nearest end (t slightly outside by
+                // rounding).
+                let (a, b) = (self.xs[i], self.xs[i + 1]);
+                let ta = (lo.max(a).min(b)) - a;
+                let tb = (hi.min(b).max(a)) - a;
+                let [_, c1, c2, c3] = self.coef[i];
+                add(self.eval_in(i, a + ta), &mut f, &mut d);
+                add(self.eval_in(i, a + tb), &mut f, &mut d);
+                // Slope vertex: d1'(t) = 2c2 + 6c3 t = 0.
+                if c3 != 0.0 {
+                    let tv = -c2 / (3.0 * c3);
+                    if tv > ta && tv < tb {
+                        add(self.eval_in(i, a + tv), &mut f, &mut d);
+                    }
+                }
+                // Roots of the slope c1 + 2c2 t + 3c3 t² (value extremes).
+                let (qa, qb, qc) = (3.0 * c3, 2.0 * c2, c1);
+                if qa != 0.0 {
+                    let disc = qb * qb - 4.0 * qa * qc;
+                    if disc >= 0.0 {
+                        let sq = disc.sqrt();
+                        for tr in [(-qb - sq) / (2.0 * qa), (-qb + sq) / (2.0 * qa)] {
+                            if tr > ta && tr < tb {
+                                add(self.eval_in(i, a + tr), &mut f, &mut d);
+                            }
+                        }
+                    }
+                } else if qb != 0.0 {
+                    let tr = -qc / qb;
+                    if tr > ta && tr < tb {
+                        add(self.eval_in(i, a + tr), &mut f, &mut d);
+                    }
+                }
+            }
+        }
+        let widen = |r: [f64; 2]| {
+            let m = 1e-12 * r[0].abs().max(r[1].abs()) + 1e-15;
+            [r[0] - m, r[1] + m]
+        };
+        (widen(f), widen(d))
     }
 
     #[inline]

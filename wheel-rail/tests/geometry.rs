@@ -448,3 +448,77 @@ fn contact_forces_are_continuous_through_the_two_point_zone() {
         "Fz {jz} Fy {jy} Mx {jm}"
     );
 }
+
+/// Regression (Alfa Pendular-like trailer hopping at axle 3, Iberian gauge): S1002 (r0 0.445 m,
+/// flange back 1.592 m) on UIC60 1:20, gauge 1.668 m, rail spacing 1.7 m, wheelset yawed
+/// 5.1 mrad and pressed ~0.2 mm into the left rail's gauge corner — the pose of the run. The
+/// S1002 flange-root circle (R13, section D) and the UIC60 gauge-corner circle (R13) are
+/// conformal, so the gap is level within µm over a 4–5 mm wide valley (contact angle 40°–69°):
+/// the lowest point used to jump across it within 2 µm of lateral shift and the left wheel's
+/// force with it (by ~280 kN). Scan y over 6.80–7.10 mm in 2 µm steps at rest (elastic forces).
+/// Bound on a continuous field per 2 µm step: Hertz part 1.5 (N/δ)|dδ/dy|·Δy with N ≤ 3e5 N,
+/// δ ≥ 0.1 mm, |dδ/dy| ≤ 1 gives ≤ 9 kN; rotation of the normal N·|dγ/dy|·Δy with the contact
+/// angle crossing the 29° valley over ≥ 40 µm (measured ≈ 60 µm) gives ≤ 3.8 kN; so 15 kN.
+///
+/// KNOWN OPEN BUG (issue 5 note): this fails today with a 294.9 kN jump at y = 6.954 mm. A
+/// centroid-of-valley contact point fixes it (largest step 6.4 kN) but made the vehicle
+/// benchmark 3.1x slower, so it is not merged; run with `--ignored` to reproduce.
+#[test]
+#[ignore = "known open bug: conformal S1002/UIC60 1:20 flange-root contact jumps (issue 5)"]
+fn contact_force_is_continuous_across_the_conformal_flange_root() {
+    let mut cfg = ContactModelConfig::manchester();
+    cfg.wheel.nominal_radius_m = 0.445;
+    cfg.wheel.flange_back_distance_m = 1.592;
+    cfg.rail.inclination = 0.05;
+    cfg.rail.gauge_m = 1.668;
+    let m = cfg.build(std::path::Path::new(".")).unwrap();
+    let track = StraightTrack { rail_spacing: 1.7 };
+    let left_force = |y: f64| {
+        let (p, r) = pose(y, 5.1e-3, 0.444745, 1.0e-4);
+        let state = WheelsetState {
+            position: p,
+            rotation: r,
+            velocity: Vector3::zeros(),
+            omega: Vector3::zeros(),
+        };
+        let res = m
+            .evaluate(&track, &RigidRails, 0, 10.0, &state, 0.0)
+            .unwrap();
+        let mut f = Vector3::zeros();
+        let mut gmax = 0.0f64;
+        for p in res.patches[..2].iter().flatten() {
+            f += p.force_on_wheel;
+            gmax = gmax.max(p.contact_angle);
+        }
+        (f, gmax)
+    };
+    let h = 2e-6;
+    let (mut prev, _) = left_force(6.80e-3);
+    let (mut jump, mut at) = (0.0f64, 0.0);
+    let (mut g_lo, mut g_hi) = (f64::INFINITY, 0.0f64);
+    for k in 1..=150 {
+        let y = 6.80e-3 + h * k as f64;
+        let (cur, g) = left_force(y);
+        let d = (cur - prev).norm();
+        if d > jump {
+            (jump, at) = (d, y);
+        }
+        g_lo = g_lo.min(g);
+        g_hi = g_hi.max(g);
+        prev = cur;
+    }
+    println!(
+        "largest change of the left wheel force per 2 µm: {:.1} kN at y = {:.3} mm; \
+         flange contact angle {:.1}°–{:.1}°",
+        jump * 1e-3,
+        at * 1e3,
+        g_lo.to_degrees(),
+        g_hi.to_degrees()
+    );
+    // The scan must actually cross the valley (else the test proves nothing).
+    assert!(g_lo.to_degrees() < 42.0 && g_hi.to_degrees() > 66.0);
+    assert!(
+        jump < 15e3,
+        "left wheel force jumps by {jump} N at y = {at}"
+    );
+}
