@@ -45,7 +45,8 @@
 use crate::history::{resolve_points, HistorySpec, HistoryWriter};
 use crate::model::{read_track_file, TrackModel};
 use crate::newmark::{Checkpoint, Newmark, NewmarkParams};
-use coupling::{ContactLoad, RailKinematics};
+use coupling::{ContactLoad, RailKinematics, RailPoint};
+use nalgebra::Vector3;
 use shm_protocol::driver::StartMode;
 use shm_protocol::dummy::{sha256, RowWriter};
 use shm_protocol::geometry::{rail_geometry_hash, track_geometry_from_config};
@@ -56,6 +57,49 @@ use std::time::Instant;
 
 /// Header of `track.csv` (one row per converged contact load).
 pub const TRACK_CSV_HEADER: &str = "window,time_s,wheel,patch,rail,s_m,force_z_N,displacement_y_m,displacement_z_m,velocity_z_m_per_s,absolute_displacement_z_m\n";
+
+/// The t0 static motion of the rail cross-section under one wheel (the settle reference of a
+/// `static_equilibrium` start, module doc): the displacement of the rail reference point and
+/// the rotation, in components of the rail frame (t, n, b) at the wheel's t0 position, so that
+/// the static basin travels with the wheel along curves and cant changes.
+///
+/// The reference of a contact point is that motion carried to the point's current
+/// cross-section and taken **at the point's own offset**, `u + θ × (n·lat + b·vert)`, exactly
+/// as the FE interpolates a point of a rigid cross-section (`rail_point::with_offset`).
+/// Subtracting the t0 kinematics of the *first* patch's point instead made the sent
+/// displacement of a second patch carry `θ0 × Δe` (tens of µm for a static roll of ~1e-3 rad
+/// and patches 30 mm apart), which jumped when a wheel's first patch vanished in a two-point
+/// contact zone (thesis §3.5.2 Case 3 diverged there). With this reference the vehicle side
+/// recovers the same cross-section motion from any patch of a wheel.
+#[derive(Clone, Copy, Debug)]
+struct ReferenceSection {
+    /// Reference-point displacement in (t, n, b) components [m].
+    u: [f64; 3],
+    /// Rotation in (t, n, b) components [rad].
+    theta: [f64; 3],
+}
+
+fn to_frame(f: &crate::geometry::Frame, v: &[f64; 3]) -> [f64; 3] {
+    let v = Vector3::from(*v);
+    [f.t.dot(&v), f.n.dot(&v), f.b.dot(&v)]
+}
+
+fn from_frame(f: &crate::geometry::Frame, c: &[f64; 3]) -> Vector3<f64> {
+    f.t * c[0] + f.n * c[1] + f.b * c[2]
+}
+
+impl ReferenceSection {
+    fn at(&self, f: &crate::geometry::Frame, p: &RailPoint) -> RailKinematics {
+        let th = from_frame(f, &self.theta);
+        let e = f.n * p.offset[0] + f.b * p.offset[1];
+        let u = from_frame(f, &self.u) + th.cross(&e);
+        RailKinematics {
+            displacement: [u.x, u.y, u.z],
+            rotation: [th.x, th.y, th.z],
+            velocity: [0.0; 3],
+        }
+    }
+}
 
 /// The FE track side of a co-simulation.
 #[derive(Debug)]
@@ -70,7 +114,7 @@ pub struct FeTrackSide {
     checkpoint: Checkpoint,
     reference: Checkpoint,
     /// `static_equilibrium` start: ((wheel, rail), static rail kinematics under it at t0).
-    wheel_reference: Vec<((u32, u32), RailKinematics)>,
+    wheel_reference: Vec<((u32, u32), ReferenceSection)>,
     last_loads: Vec<ContactLoad>,
     last_kin: Vec<RailKinematics>,
     last_abs_z: Vec<f64>,
@@ -241,11 +285,24 @@ impl TrackSide for FeTrackSide {
                 if self.wheel_reference.iter().any(|(k, _)| *k == key) {
                     continue;
                 }
+                // the rigid motion of the rail cross-section under the wheel at t0: its
+                // reference point's displacement and the rotation
+                let axis = RailPoint {
+                    offset: [0.0; 2],
+                    ..l.point
+                };
                 let k = self
                     .nm
-                    .rail_kinematics(&l.point)
+                    .rail_kinematics(&axis)
                     .map_err(|e| solver_err(&WindowCtx::new(0, 0, self.dt), e))?;
-                self.wheel_reference.push((key, k));
+                let f = self.nm.model().geometry.rail_frame(l.point.rail, l.point.s);
+                self.wheel_reference.push((
+                    key,
+                    ReferenceSection {
+                        u: to_frame(&f, &k.displacement),
+                        theta: to_frame(&f, &k.rotation),
+                    },
+                ));
             }
         }
         if let Some(p) = &self.out_path {
@@ -299,7 +356,10 @@ impl TrackSide for FeTrackSide {
         for (l, k) in loads.iter().zip(out.iter_mut()) {
             let key = (l.wheel, l.point.rail);
             let r = match self.wheel_reference.iter().find(|(kk, _)| *kk == key) {
-                Some((_, r)) => *r,
+                Some((_, r)) => {
+                    let f = self.nm.model().geometry.rail_frame(l.point.rail, l.point.s);
+                    r.at(&f, &l.point)
+                }
                 None => self
                     .nm
                     .rail_kinematics_of(&l.point, &self.reference.d, &self.reference.v)

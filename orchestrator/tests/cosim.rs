@@ -246,7 +246,7 @@ fn sigkill_case(role: &str, binary: &str, seed: u64) {
     }
     // No stale shared-memory resources of that run.
     let run_id = m["extra"]["run_id"].as_str().unwrap();
-    for ch in ["track", "vehicle"] {
+    for ch in ["control", "track", "vehicle"] {
         assert!(
             !shm_protocol::ipc::channel_exists(run_id, ch).unwrap(),
             "{ch} service left behind"
@@ -270,6 +270,16 @@ fn sigkill_of_the_vehicle_is_detected_within_2_s_and_leaves_valid_outputs() {
 
 #[test]
 fn a_stopped_peer_ends_in_a_deadline_error_not_a_hang() {
+    stopped_peer("vehicle", "dummy-vehicle");
+}
+
+#[test]
+fn a_stopped_driver_host_ends_in_a_deadline_error_not_a_hang() {
+    // The track process hosts the coupling driver; railsim watches its heartbeats.
+    stopped_peer("track", "dummy-track");
+}
+
+fn stopped_peer(role: &str, binary: &str) {
     let d = tempfile::tempdir().unwrap();
     let c = case(
         d.path(),
@@ -280,7 +290,7 @@ fn a_stopped_peer_ends_in_a_deadline_error_not_a_hang() {
     );
     let out = d.path().join("out");
     let g = spawn(&["run", s(&c), "--out", s(&out)]);
-    let pid = pid_of(&out, "vehicle", Duration::from_secs(20));
+    let pid = pid_of(&out, role, Duration::from_secs(20));
     wait_for_windows(&out, 50, Duration::from_secs(30));
     signal(pid, "-STOP");
     // Heartbeat timeout 0.5 s: the run must end well before the 5 s reply deadline.
@@ -288,10 +298,7 @@ fn a_stopped_peer_ends_in_a_deadline_error_not_a_hang() {
     // railsim itself killed and reaped the stopped child (no kill here: the pid may be reused).
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(
-        err.contains("deadline") && err.contains("dummy-vehicle"),
-        "{err}"
-    );
+    assert!(err.contains("deadline") && err.contains(binary), "{err}");
     assert!(el < Duration::from_secs(3), "{el:?}");
 }
 

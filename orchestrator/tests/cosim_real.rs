@@ -144,3 +144,109 @@ fn a_vehicle_in_contact_at_t0_is_refused_without_a_static_start() {
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(err.contains("t0") || err.contains("contact"), "{err}");
 }
+
+fn pid_of(out: &Path, role: &str) -> u32 {
+    let t0 = Instant::now();
+    loop {
+        if let Ok(t) = std::fs::read_to_string(out.join("processes.json")) {
+            if let Ok(v) = serde_json::from_str::<serde_json::Value>(&t) {
+                if let Some(p) = v[role]["pid"].as_u64() {
+                    return p as u32;
+                }
+            }
+        }
+        assert!(t0.elapsed() < Duration::from_secs(60), "no processes.json");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// SIGKILL one real solver process after window `at`: railsim exits 1 within 2 s naming it,
+/// the outputs are consistent up to the last complete window, no service is left behind.
+fn sigkill_real(role: &str, binary: &str, at: usize) {
+    let d = tempfile::tempdir().unwrap();
+    let c = case(d.path(), "kill", 2500, "start = \"static_equilibrium\"");
+    let out = d.path().join("out");
+    let child = Command::new(RAILSIM)
+        .args(["run", s(&c), "--out", s(&out)])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn railsim");
+    let mut g = Guard(Some(child));
+    let pid = pid_of(&out, role);
+    let t0 = Instant::now();
+    while std::fs::read_to_string(out.join("coupling.csv"))
+        .map(|t| t.lines().count())
+        .unwrap_or(0)
+        < at + 1
+    {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "run did not reach window {at}"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(Command::new("kill")
+        .args(["-KILL", &pid.to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let killed = Instant::now();
+    loop {
+        if let Ok(Some(_)) = g.0.as_mut().unwrap().try_wait() {
+            break;
+        }
+        assert!(killed.elapsed() < Duration::from_secs(10), "railsim hangs");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let el = killed.elapsed();
+    let o = g.0.take().unwrap().wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(el < Duration::from_secs(2), "took {el:?}");
+    let who = format!("{binary} (pid {pid})");
+    assert!(err.contains(&who) && err.contains("SIGKILL"), "{err}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["end"]["status"], "failed");
+    let log = std::fs::read_to_string(out.join("coupling.csv")).unwrap();
+    let rows = log.lines().count() - 1;
+    assert!(rows >= at);
+    assert!(log.ends_with('\n'));
+    let rec = shm_protocol::record::Recording::read(&out.join("recording.rsrec")).unwrap();
+    assert_eq!(rec.frames.len(), rows);
+    for f in ["track.csv", "vehicle.csv"] {
+        let t = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(t.ends_with('\n'), "{f} ends mid-row");
+        let last: usize = t
+            .lines()
+            .last()
+            .unwrap()
+            .split(',')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            last < rows,
+            "{f} has window {last} beyond the {rows} complete ones"
+        );
+    }
+    let run_id = m["extra"]["run_id"].as_str().unwrap();
+    for ch in ["control", "vehicle"] {
+        assert!(
+            !shm_protocol::ipc::channel_exists(run_id, ch).unwrap(),
+            "{ch} service left behind"
+        );
+    }
+}
+
+#[test]
+fn sigkill_of_the_real_track_host_is_detected_within_2_s() {
+    sigkill_real("track", "fe-track", 40);
+}
+
+#[test]
+fn sigkill_of_the_real_vehicle_is_detected_within_2_s() {
+    sigkill_real("vehicle", "mb-vehicle", 60);
+}

@@ -9,6 +9,8 @@
 //! [coupling]                  # see CouplingConfig (optional for replay: taken from the recording)
 //! time_step = 1e-4
 //! windows = 2000
+//! mode = "implicit"           # implicit | explicit | one_way (vehicle on rigid rails, FE loaded:
+//!                             # thesis §3.5.2 Case 2 with `railsim replay` of its recording)
 //!
 //! [supervision]               # optional
 //! reply_deadline = 30.0

@@ -19,6 +19,13 @@
 //!
 //! The explicit mode does one pass per window (`k = 0` only), with the predictor's guess.
 //!
+//! The one-way mode (`coupling.mode = "one_way"`, thesis §3.5.2 Case 2 "realistic vehicle
+//! forces from a vehicle simulation") does one pass per window with **zero** rail kinematics
+//! for the vehicle: the vehicle runs on rigid rails, and the track receives its loads. The
+//! track's answer is not fed back; the logged residual is then the size of the neglected
+//! feedback (`|x_k − 0|`), and the window is logged as not converged. The recording is written
+//! as usual, so `railsim replay` of it is Case 2 and reproduces the run's FE outputs.
+//!
 //! Predictor for the rail kinematics at `t_{n+1}`, per contact point `(wheel, patch)`:
 //! `zero`, `constant` (`x_n`) or `linear` (`2x_n − x_{n−1}`, second-order extrapolation).
 
@@ -41,6 +48,9 @@ pub enum CouplingMode {
     Implicit,
     /// One pass per window (fast baseline).
     Explicit,
+    /// One pass per window, the vehicle on rigid rails, the track loaded by the vehicle's
+    /// forces (no feedback; thesis §3.5.2 Case 2; module doc).
+    OneWay,
 }
 
 /// What to do when the iteration limit is hit.
@@ -135,7 +145,7 @@ pub struct CouplingConfig {
     pub time_step: f64,
     /// Number of windows; the run covers `[0, windows·Δt]`. Range ≥ 1.
     pub windows: u64,
-    /// `implicit` (default) or `explicit`.
+    /// `implicit` (default), `explicit` or `one_way` (module doc).
     #[serde(default)]
     pub mode: CouplingMode,
     /// ε_d, ε_v.
@@ -373,20 +383,58 @@ fn key(l: &ContactLoad) -> (u32, u32) {
     (l.wheel, l.patch)
 }
 
+/// Where a contact point is: wheel, rail and position in the rail cross-section.
+///
+/// Contact points are matched between windows and iterations by *position*, not by their
+/// patch number: the vehicle numbers a wheel's patches in order, so when the first of two
+/// patches vanishes (a two-point contact zone) the remaining one is renumbered, and a
+/// patch-number match would hand it the rail kinematics of a point 30 mm away on the rail
+/// head (θ × Δe of tens of µm: thesis §3.5.2 Case 3 diverged at t = 6.95 s that way).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Site {
+    wheel: u32,
+    rail: u32,
+    /// `RailPoint::offset` (lateral, vertical) [m].
+    offset: [f64; 2],
+}
+
+fn site(l: &ContactLoad) -> Site {
+    Site {
+        wheel: l.wheel,
+        rail: l.point.rail,
+        offset: l.point.offset,
+    }
+}
+
+/// Index of the entry at the site nearest to `at` (same wheel and rail, smallest offset
+/// distance, first on ties), or of the first entry of the same wheel if none is on that rail.
+fn nearest<T>(v: &[T], at: &Site, site_of: impl Fn(&T) -> Site) -> Option<usize> {
+    let mut best: Option<(usize, f64)> = None;
+    for (i, e) in v.iter().enumerate() {
+        let s = site_of(e);
+        if s.wheel != at.wheel || s.rail != at.rail {
+            continue;
+        }
+        let d = (s.offset[0] - at.offset[0]).powi(2) + (s.offset[1] - at.offset[1]).powi(2);
+        if best.is_none_or(|(_, b)| d < b) {
+            best = Some((i, d));
+        }
+    }
+    best.map(|(i, _)| i)
+        .or_else(|| v.iter().position(|e| site_of(e).wheel == at.wheel))
+}
+
 /// The rail kinematics at converged windows, per contact point, for the predictor.
 #[derive(Debug, Default)]
 struct History {
-    /// (key, kinematics) at `t_n` (the last converged window's end).
-    last: Vec<((u32, u32), RailKinematics)>,
+    /// (site, kinematics) at `t_n` (the last converged window's end).
+    last: Vec<(Site, RailKinematics)>,
     /// … at `t_{n−1}`.
-    prev: Vec<((u32, u32), RailKinematics)>,
+    prev: Vec<(Site, RailKinematics)>,
 }
 
-fn find(v: &[((u32, u32), RailKinematics)], k: (u32, u32)) -> Option<&RailKinematics> {
-    v.iter()
-        .find(|(kk, _)| *kk == k)
-        .or_else(|| v.iter().find(|(kk, _)| kk.0 == k.0))
-        .map(|(_, r)| r)
+fn find<'a>(v: &'a [(Site, RailKinematics)], at: &Site) -> Option<&'a (Site, RailKinematics)> {
+    nearest(v, at, |e| e.0).map(|i| &v[i])
 }
 
 fn map3(a: &[f64; 3], b: &[f64; 3], f: impl Fn(f64, f64) -> f64) -> [f64; 3] {
@@ -394,14 +442,15 @@ fn map3(a: &[f64; 3], b: &[f64; 3], f: impl Fn(f64, f64) -> f64) -> [f64; 3] {
 }
 
 impl History {
-    fn predict(&self, p: Predictor, k: (u32, u32)) -> RailKinematics {
-        let last = find(&self.last, k);
+    fn predict(&self, p: Predictor, at: &Site) -> RailKinematics {
+        let last = find(&self.last, at);
         match (p, last) {
             (Predictor::Zero, _) | (_, None) => RailKinematics::default(),
-            (Predictor::Constant, Some(x)) => *x,
-            (Predictor::Linear, Some(x)) => match find(&self.prev, k) {
+            (Predictor::Constant, Some((_, x))) => *x,
+            // the previous value of the same point: the one nearest to where it was at t_n
+            (Predictor::Linear, Some((s, x))) => match find(&self.prev, s) {
                 None => *x,
-                Some(y) => {
+                Some((_, y)) => {
                     let ex = |a: f64, b: f64| 2.0 * a - b;
                     RailKinematics {
                         displacement: map3(&x.displacement, &y.displacement, ex),
@@ -417,7 +466,7 @@ impl History {
         std::mem::swap(&mut self.last, &mut self.prev);
         self.last.clear();
         self.last
-            .extend(loads.iter().zip(kin).map(|(l, k)| (key(l), *k)));
+            .extend(loads.iter().zip(kin).map(|(l, k)| (site(l), *k)));
     }
 }
 
@@ -583,7 +632,12 @@ fn run_inner(
     let loop_start = Instant::now();
     let max_it = match cfg.mode {
         CouplingMode::Implicit => cfg.max_iterations,
-        CouplingMode::Explicit => 1,
+        CouplingMode::Explicit | CouplingMode::OneWay => 1,
+    };
+    // One-way: the vehicle always sees rigid rails.
+    let predictor = match cfg.mode {
+        CouplingMode::OneWay => Predictor::Zero,
+        _ => cfg.predictor,
     };
     for n in 0..cfg.windows {
         let mut st = WindowStats {
@@ -592,11 +646,7 @@ fn run_inner(
             ..WindowStats::default()
         };
         guess.clear();
-        guess.extend(
-            points
-                .iter()
-                .map(|p| history.predict(cfg.predictor, key(p))),
-        );
+        guess.extend(points.iter().map(|p| history.predict(predictor, &site(p))));
         let mut omega = cfg.relaxation;
         let mut have_prev_r = false;
         let mut k = 0u32;
@@ -649,11 +699,10 @@ fn run_inner(
             // The guess as seen at the points of these loads.
             g_for_loads.clear();
             g_for_loads.extend(loads.iter().map(|l| {
-                points
-                    .iter()
-                    .position(|p| key(p) == key(l))
+                let at = site(l);
+                nearest(&points, &at, site)
                     .map(|i| guess[i])
-                    .unwrap_or_else(|| history.predict(cfg.predictor, key(l)))
+                    .unwrap_or_else(|| history.predict(predictor, &at))
             }));
             let (rd, rv) = residuals(&g_for_loads, &kin);
             st.iterations = k + 1;
@@ -669,9 +718,16 @@ fn run_inner(
                 });
             }
             let ok = rd <= cfg.tolerance.displacement && rv <= cfg.tolerance.velocity;
-            if cfg.mode == CouplingMode::Explicit {
-                st.converged = ok;
-                break;
+            match cfg.mode {
+                CouplingMode::Explicit => {
+                    st.converged = ok;
+                    break;
+                }
+                CouplingMode::OneWay => {
+                    st.converged = false;
+                    break;
+                }
+                CouplingMode::Implicit => {}
             }
             if ok {
                 st.converged = true;
@@ -793,4 +849,61 @@ fn run_inner(
     }
     report.wall = loop_start.elapsed().as_secs_f64();
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use coupling::RailPoint;
+
+    fn load(wheel: u32, patch: u32, lat: f64) -> ContactLoad {
+        ContactLoad {
+            wheel,
+            patch,
+            point: RailPoint {
+                rail: wheel % 2,
+                _pad: 0,
+                s: 10.0,
+                offset: [lat, -1e-3],
+            },
+            force: [0.0, 0.0, -5e4],
+            moment: [0.0; 3],
+        }
+    }
+
+    fn kin(z: f64) -> RailKinematics {
+        RailKinematics {
+            displacement: [0.0, 0.0, z],
+            rotation: [1e-3, 0.0, 0.0],
+            velocity: [0.0; 3],
+        }
+    }
+
+    /// Regression (thesis §3.5.2 Case 3 diverged at t = 6.95 s): a wheel in two-point contact
+    /// (tread patch 0 at 4 mm, flange-root patch 1 at −31 mm) loses its tread patch, and the
+    /// vehicle renumbers the flange-root patch as patch 0. The predictor must continue the
+    /// flange-root point's history, not the vanished tread point's.
+    #[test]
+    fn predictor_follows_a_renumbered_patch_by_position() {
+        let mut h = History::default();
+        let before = [load(0, 0, 0.004), load(0, 1, -0.031), load(1, 0, 0.002)];
+        h.push(&before, &[kin(-1.0e-3), kin(-1.1e-3), kin(-2.0e-3)]);
+        h.push(&before, &[kin(-1.2e-3), kin(-1.3e-3), kin(-2.0e-3)]);
+        // patch 0 is now the flange-root point (moved 0.2 mm since t_n)
+        let after = load(0, 0, -0.0312);
+        let p = h.predict(Predictor::Linear, &site(&after));
+        // linear extrapolation of the flange-root point: 2 (−1.3) − (−1.1) = −1.5 mm
+        assert!((p.displacement[2] + 1.5e-3).abs() < 1e-15, "{p:?}");
+        assert_eq!(h.predict(Predictor::Constant, &site(&after)), kin(-1.3e-3));
+        // the tread point is still found where it was
+        assert_eq!(
+            h.predict(Predictor::Constant, &site(&load(0, 0, 0.0041))),
+            kin(-1.2e-3)
+        );
+        // a wheel with no history on that rail falls back to its first entry; none: zero
+        assert_eq!(
+            h.predict(Predictor::Constant, &site(&load(7, 0, 0.0))),
+            RailKinematics::default()
+        );
+    }
 }

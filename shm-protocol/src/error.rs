@@ -200,6 +200,16 @@ pub enum ProtocolError {
         /// Reason text.
         reason: String,
     },
+    /// The driver-hosting track process stopped the run (its reason, as it reported it).
+    #[error("{reason} (reported by {host}, which hosts the coupling driver)")]
+    HostFailed {
+        /// The host process, e.g. `fe-track (pid 1234)`.
+        host: String,
+        /// Its abort code.
+        code: AbortCode,
+        /// Its reason.
+        reason: String,
+    },
     /// The other end of an in-process channel was dropped.
     #[error("in-process channel to {peer} closed")]
     ChannelClosed {
@@ -296,6 +306,7 @@ impl ProtocolError {
             ProtocolError::PeerDead { .. } => AbortCode::PeerDied,
             ProtocolError::Deadline { .. } | ProtocolError::PeerHung { .. } => AbortCode::Deadline,
             ProtocolError::Solver { .. } => AbortCode::SolverFailure,
+            ProtocolError::HostFailed { code, .. } => *code,
             ProtocolError::VersionMismatch { .. }
             | ProtocolError::ModelHashMismatch { .. }
             | ProtocolError::InitMismatch { .. }

@@ -5,9 +5,32 @@
 //! which the solver publishes a counter from a background thread. All service names carry the
 //! run id: `railsim/<run id>/<channel>/<direction>/…`, so two runs on one machine never meet.
 //!
-//! Waiting: the receiver busy-polls its subscriber for a short spin time (default 50 µs), then
-//! blocks on the event listener in slices of at most 10 ms. Between slices it checks the
-//! overall deadline, the peer's heartbeat age, an optional liveness hook (the orchestrator
+//! Waiting: the receiver busy-polls its subscriber for an **adaptive spin budget**, then blocks
+//! on the event listener in slices of at most `IpcOptions::slice` (10 ms). The budget is `3 × s ×` a running mean of
+//! this endpoint's recent waits (exponential, weight 1/8, each sample capped at the maximum),
+//! clamped to `[20 µs, IpcOptions::spin]` (default maximum 2 ms): a peer whose compute takes
+//! 0.1–0.7 ms per request is awaited by spinning (reply seen within a µs, DESIGN §8) instead
+//! of by an OS wake-up (~80 µs from an idle core on this VM), while a wait longer than the
+//! budget falls back to blocking.
+//!
+//! The scale `s ∈ [1/256, 1]` protects a **loaded machine** (more runnable threads than cores,
+//! where a spinner takes the core its peer needs and, in CFS, the spinning is charged against
+//! both processes' share, DESIGN §8): `s` is divided by 4 when a gap of more than 500 µs
+//! between two polls shows the spinning thread was preempted (the wait then blocks at once),
+//! and halved when a full-scale budget was spun in vain; every other wait raises it by 5 %
+//! (up to 1).
+//!
+//! Above that, an adaptive endpoint does not spin at all while the machine is oversubscribed
+//! (more runnable tasks than cores plus 0.75, averaged over the last ~0.5 s of
+//! `/proc/loadavg` samples): spinning only pays when the peer has a core of its own. Measured
+//! on the 2-core VM with other builds running (quickstart shortened to 800 windows):
+//! spinning without this check 15.5 s, always blocking 4.9 s, with it 3.8–4.9 s, in-process
+//! 3.3–4.6 s (the load varied); on the quiet machine spinning is the faster (numbers in
+//! `configs/cases/quickstart.toml`). The spin can be fixed per process with the environment
+//! variable [`SPIN_ENV`]. The spin does not `sched_yield`: on the loaded VM yielding handed
+//! the core to unrelated processes and made the median wait per iteration ~50 µs.
+//!
+//! Between blocking slices a wait checks the overall deadline, the peer's heartbeat age, an optional liveness hook (the orchestrator
 //! checks its children's exit status there), and every 100 ms the iceoryx2 node list for the
 //! peer's node in state `NodeState::Dead` (DESIGN §8: a dead server's ports look connected
 //! until someone runs dead-node cleanup). Dead nodes are cleaned up with
@@ -41,25 +64,89 @@ pub enum End {
     Solver,
 }
 
+/// Is the machine oversubscribed? A running mean (weight 0.3 per sample, one sample per 100 ms
+/// at most, taken by whichever wait asks) of the number of runnable tasks in `/proc/loadavg`
+/// (its fourth field, `running/total`, an instantaneous count including the reading thread)
+/// above the number of cores plus 0.75. Two solver processes alone on two cores count 2
+/// (one computing, one waiting); another CPU-bound process makes it 3 (loaded after ~4
+/// samples), while a brief wake-up of a heartbeat thread or of the supervisor in one sample
+/// raises the mean only to 2.3. Without `/proc/loadavg`: never.
+fn machine_loaded() -> bool {
+    use std::sync::atomic::AtomicU64;
+    use std::sync::OnceLock;
+    static START: OnceLock<(Instant, f64)> = OnceLock::new();
+    static LAST_MS: AtomicU64 = AtomicU64::new(0);
+    static MEAN_MILLI: AtomicU64 = AtomicU64::new(0);
+    let (start, cores) = *START.get_or_init(|| {
+        let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+        (Instant::now(), n as f64)
+    });
+    let now_ms = start.elapsed().as_millis() as u64 + 1;
+    let last = LAST_MS.load(Ordering::Relaxed);
+    if last == 0 || now_ms >= last + 100 {
+        LAST_MS.store(now_ms, Ordering::Relaxed);
+        let running = std::fs::read_to_string("/proc/loadavg").ok().and_then(|t| {
+            t.split_whitespace()
+                .nth(3)?
+                .split('/')
+                .next()?
+                .parse::<f64>()
+                .ok()
+        });
+        if let Some(r) = running {
+            let m = if last == 0 {
+                r
+            } else {
+                0.7 * (MEAN_MILLI.load(Ordering::Relaxed) as f64 / 1000.0) + 0.3 * r
+            };
+            MEAN_MILLI.store((m * 1000.0) as u64, Ordering::Relaxed);
+        }
+    }
+    MEAN_MILLI.load(Ordering::Relaxed) as f64 / 1000.0 > cores + 0.75
+}
+
+/// A gap between two polls of a spin longer than this means the thread was preempted by a
+/// competitor for the core.
+/// (500 µs: longer than a short wake-up of another thread, e.g. the supervisor's checks, which
+/// costs only its own duration; a CPU-bound competitor takes whole timeslices of ms.)
+const PREEMPTED_GAP: Duration = Duration::from_micros(500);
+
 /// Tunables of an iceoryx2 endpoint.
 #[derive(Clone, Debug)]
 pub struct IpcOptions {
-    /// Busy-poll time before blocking on the event [s]. Default 50 µs (DESIGN §8: spinning is
-    /// fragile with two processes on two cores, so spin briefly, then block).
+    /// Longest busy-poll before blocking on the event. Default 2 ms. With `adaptive_spin` the
+    /// actual budget is `clamp(3 × mean recent wait, 20 µs, spin)` (module doc); without it,
+    /// exactly `spin` (0 = block at once: the supervisor's status channel).
     pub spin: Duration,
+    /// Adapt the spin budget to the recent waits (default true).
+    pub adaptive_spin: bool,
     /// The peer is considered hung when no heartbeat arrived for this long (only once a first
     /// heartbeat was seen; only checked by the driver end). Default 1 s.
     pub heartbeat_timeout: Duration,
     /// Heartbeat period of the solver end. Default 100 ms.
     pub heartbeat_period: Duration,
+    /// Longest blocking slice of a wait, between the checks of deadline, heartbeats, liveness
+    /// hook and dead nodes. Default 10 ms (the supervisor uses 50 ms: fewer wake-ups on the
+    /// cores of the solvers).
+    pub slice: Duration,
 }
+
+/// Environment variable that fixes the spin of every endpoint of a process built with
+/// [`IpcOptions::default`] to this many µs, without adaptation (e.g. `0` on a heavily loaded
+/// machine: always block). Unset: the adaptive spin.
+pub const SPIN_ENV: &str = "RAILSIM_IPC_SPIN_US";
 
 impl Default for IpcOptions {
     fn default() -> Self {
+        let fixed = std::env::var(SPIN_ENV)
+            .ok()
+            .and_then(|v| v.trim().parse::<u64>().ok());
         IpcOptions {
-            spin: Duration::from_micros(50),
+            spin: fixed.map_or(Duration::from_millis(2), Duration::from_micros),
+            adaptive_spin: fixed.is_none(),
             heartbeat_timeout: Duration::from_secs(1),
             heartbeat_period: Duration::from_millis(100),
+            slice: Duration::from_millis(10),
         }
     }
 }
@@ -159,6 +246,8 @@ pub struct IpcTransport {
     peer: String,
     peer_node: String,
     node: Node<ipc::Service>,
+    out_svc:
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, Message, ()>,
     publisher: Publisher<ipc::Service, Message, ()>,
     subscriber: Subscriber<ipc::Service, Message, ()>,
     notifier: Notifier<ipc::Service>,
@@ -168,6 +257,10 @@ pub struct IpcTransport {
     last_heartbeat: Option<Instant>,
     liveness: Option<LivenessHook>,
     opts: IpcOptions,
+    /// Running mean of the recent waits [s] (adaptive spin).
+    mean_wait: f64,
+    /// Spin scale `s` (module doc).
+    spin_scale: f64,
     seq_out: u64,
     seq_in: u64,
 }
@@ -285,6 +378,7 @@ impl IpcTransport {
             peer: peer.into(),
             peer_node: node_name_of(run_id, channel, peer_end),
             node,
+            out_svc,
             publisher,
             subscriber,
             notifier,
@@ -294,6 +388,8 @@ impl IpcTransport {
             last_heartbeat: None,
             liveness: None,
             opts,
+            mean_wait: 0.0,
+            spin_scale: 1.0,
             seq_out: 0,
             seq_in: 0,
         })
@@ -307,6 +403,73 @@ impl IpcTransport {
     /// Remove the stale resources of dead nodes now (returns how many were cleaned).
     pub fn cleanup_dead_nodes(&self) -> u64 {
         self.node.try_cleanup_dead_nodes().cleanups
+    }
+
+    /// Receive a message if one is waiting, without blocking (checked like [`Transport::recv`]).
+    pub fn poll(&mut self, out: &mut Message) -> Result<Option<MessageKind>, ProtocolError> {
+        match self.subscriber.receive() {
+            Ok(Some(sample)) => {
+                out.copy_used_from(sample.payload());
+                drop(sample);
+                self.drain_heartbeats();
+                accept(out, &self.peer, &mut self.seq_in).map(Some)
+            }
+            Ok(None) => Ok(None),
+            Err(e) => Err(ipc_err("receive")(&e)),
+        }
+    }
+
+    /// Rename the peer (diagnostics), e.g. once its process id is known.
+    pub fn set_peer(&mut self, name: &str) {
+        self.peer = name.into();
+    }
+
+    /// Wait until the peer's subscriber is connected to our outgoing service, so that a first
+    /// message is not lost (the services keep no history). Checks the liveness hook every
+    /// millisecond.
+    pub fn wait_for_peer(
+        &mut self,
+        timeout: Duration,
+        waiting_for: &str,
+    ) -> Result<(), ProtocolError> {
+        let start = Instant::now();
+        loop {
+            if self.out_svc.dynamic_config().number_of_subscribers() > 0 {
+                return Ok(());
+            }
+            if start.elapsed() > timeout {
+                return Err(ProtocolError::Deadline {
+                    peer: self.peer.clone(),
+                    waiting_for: waiting_for.into(),
+                    seconds: timeout.as_secs_f64(),
+                });
+            }
+            if let Some(h) = self.liveness.as_mut() {
+                h()?;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
+    /// The running mean of the recent waits and the spin scale `s` (module doc).
+    pub fn spin_state(&self) -> (Duration, f64) {
+        (Duration::from_secs_f64(self.mean_wait), self.spin_scale)
+    }
+
+    /// The current spin budget (module doc).
+    pub fn spin_budget(&self) -> Duration {
+        if !self.opts.adaptive_spin {
+            return self.opts.spin;
+        }
+        let max = self.opts.spin.as_secs_f64();
+        Duration::from_secs_f64(
+            (3.0 * self.spin_scale * self.mean_wait).clamp(20e-6_f64.min(max), max),
+        )
+    }
+
+    fn note_wait(&mut self, waited: Duration) {
+        let w = waited.as_secs_f64().min(self.opts.spin.as_secs_f64());
+        self.mean_wait += (w - self.mean_wait) / 8.0;
     }
 
     fn drain_heartbeats(&mut self) {
@@ -374,16 +537,14 @@ impl Transport for IpcTransport {
     }
 
     fn send(&mut self, msg: &Message) -> Result<(), ProtocolError> {
-        let mut m = *msg;
-        m.header.seq = self.seq_out;
         let sample = self
             .publisher
             .loan_uninit()
             .map_err(|e| ipc_err("loan sample")(&e))?;
-        sample
-            .write_payload(m)
-            .send()
-            .map_err(|e| ipc_err("send sample")(&e))?;
+        // One copy of the message into shared memory, then the sequence number in place.
+        let mut sample = sample.write_payload(*msg);
+        sample.payload_mut().header.seq = self.seq_out;
+        sample.send().map_err(|e| ipc_err("send sample")(&e))?;
         self.notifier.notify().map_err(|e| ipc_err("notify")(&e))?;
         self.seq_out += 1;
         Ok(())
@@ -397,11 +558,24 @@ impl Transport for IpcTransport {
     ) -> Result<MessageKind, ProtocolError> {
         let start = Instant::now();
         let mut last_node_check = start;
+        // On an oversubscribed machine, block at once (module doc).
+        let mut budget = if self.opts.adaptive_spin && machine_loaded() {
+            Duration::ZERO
+        } else {
+            self.spin_budget()
+        };
+        let full = self.spin_scale >= 1.0;
+        let mut last_poll = start;
+        let mut backed_off = false;
         loop {
             match self.subscriber.receive() {
                 Ok(Some(sample)) => {
                     out.copy_used_from(sample.payload());
                     drop(sample);
+                    if !backed_off {
+                        self.spin_scale = (1.05 * self.spin_scale).min(1.0);
+                    }
+                    self.note_wait(start.elapsed());
                     self.drain_heartbeats();
                     return accept(out, &self.peer, &mut self.seq_in);
                 }
@@ -410,9 +584,22 @@ impl Transport for IpcTransport {
             }
             let now = Instant::now();
             let elapsed = now - start;
-            if elapsed < self.opts.spin {
-                std::hint::spin_loop();
-                continue;
+            if elapsed < budget {
+                if now - last_poll > PREEMPTED_GAP {
+                    // Preempted while spinning: the machine is oversubscribed; block now.
+                    self.spin_scale = (0.25 * self.spin_scale).max(1.0 / 256.0);
+                    budget = Duration::ZERO;
+                    backed_off = true;
+                } else {
+                    last_poll = now;
+                    std::hint::spin_loop();
+                    continue;
+                }
+            } else if full && !backed_off && budget > Duration::ZERO {
+                // The full budget was spun in vain (the peer was slow, or starved of a core
+                // by this spin): halve the scale.
+                self.spin_scale *= 0.5;
+                backed_off = true;
             }
             if elapsed > timeout {
                 return Err(ProtocolError::Deadline {
@@ -446,7 +633,7 @@ impl Transport for IpcTransport {
                     });
                 }
             }
-            let slice = (timeout - elapsed).min(Duration::from_millis(10));
+            let slice = (timeout - elapsed).min(self.opts.slice);
             self.listener
                 .timed_wait(|_| {}, slice)
                 .map_err(|e| ipc_err("event wait")(&e))?;

@@ -18,7 +18,7 @@ use coupling::{ContactLoad, RailKinematics, RailPoint};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Protocol version. Bump on any change of the wire layout or of the message semantics.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Magic number at the start of every message: ASCII "RSIM".
 pub const MAGIC: u32 = 0x5253_494D;
@@ -86,8 +86,14 @@ pub enum MessageKind {
     Abort = 8,
     /// Control, driver → solvers: the run is complete; flush outputs and reply `Finished`.
     Finish = 9,
-    /// Control, solver → driver: outputs flushed, exiting.
+    /// Control, solver → driver: outputs flushed, exiting. From a driver-hosting track process
+    /// to the supervisor (`railsim`), it also carries the run's totals
+    /// ([`Message::set_report`]).
     Finished = 10,
+    /// Status, driver-hosting track process → supervisor (`railsim`): `window` windows are
+    /// complete (all their outputs written); `iteration` = iterations of the last one. Sent at
+    /// most every 100 ms and after the last window.
+    Progress = 11,
 }
 
 impl MessageKind {
@@ -105,6 +111,7 @@ impl MessageKind {
             8 => Abort,
             9 => Finish,
             10 => Finished,
+            11 => Progress,
             _ => return None,
         })
     }
@@ -459,6 +466,44 @@ impl Message {
         String::from_utf8_lossy(&self.text[..end]).into_owned()
     }
 
+    /// Put the totals of a run into a `Finished` message (in the kinematics array: three
+    /// items of three numbers, counts as exact `f64` integers).
+    pub fn set_report(&mut self, r: &crate::driver::DriverReport) {
+        let v = [
+            [
+                r.windows as f64,
+                r.iterations as f64,
+                r.max_iterations as f64,
+            ],
+            [r.unconverged as f64, r.mb_compute, r.fe_compute],
+            [r.wait, r.exchange, r.wall],
+        ];
+        for (w, x) in self.kinematics.iter_mut().zip(v) {
+            *w = WireRailKinematics {
+                displacement: x,
+                ..WireRailKinematics::default()
+            };
+        }
+        self.header.count = 3;
+    }
+
+    /// The totals of a run from a `Finished` message written by [`Message::set_report`].
+    pub fn report(&self) -> crate::driver::DriverReport {
+        let k = |i: usize| self.kinematics[i].displacement;
+        let (a, b, c) = (k(0), k(1), k(2));
+        crate::driver::DriverReport {
+            windows: a[0] as u64,
+            iterations: a[1] as u64,
+            max_iterations: a[2] as u32,
+            unconverged: b[0] as u64,
+            mb_compute: b[1],
+            fe_compute: b[2],
+            wait: c[0],
+            exchange: c[1],
+            wall: c[2],
+        }
+    }
+
     /// Copy a received message, touching only the used part of the arrays. The count is clamped
     /// to capacity here; [`Message::check`] reports an over-capacity count as an error.
     pub fn copy_used_from(&mut self, src: &Message) {
@@ -513,7 +558,10 @@ impl Message {
             kind,
             MessageKind::Step | MessageKind::Advance | MessageKind::Loads
         );
-        let uses_kin = matches!(kind, MessageKind::Kinematics | MessageKind::Advance);
+        let uses_kin = matches!(
+            kind,
+            MessageKind::Kinematics | MessageKind::Advance | MessageKind::Finished
+        );
         if uses_loads {
             for (i, l) in self.loads[..n].iter().enumerate() {
                 if !l.s.is_finite() {

@@ -221,6 +221,28 @@ impl Recording {
     }
 }
 
+/// Cut a recording after its first `frames` frames (a stopped run's outputs are reconciled to
+/// its last complete window). A truncated last frame is removed too. Returns the number of
+/// frames kept.
+pub fn truncate_frames(path: &Path, frames: u64) -> Result<u64, ProtocolError> {
+    let bytes = std::fs::read(path).map_err(io(path))?;
+    let r = Recording::read(path)?;
+    if (r.frames.len() as u64) <= frames && !r.truncated {
+        return Ok(r.frames.len() as u64);
+    }
+    // Walk the length prefixes to the end of frame `frames`.
+    let hl = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
+    let mut pos = 12 + hl;
+    let keep = frames.min(r.frames.len() as u64);
+    for _ in 0..keep {
+        let l = u32::from_le_bytes([bytes[pos], bytes[pos + 1], bytes[pos + 2], bytes[pos + 3]])
+            as usize;
+        pos += 4 + l;
+    }
+    std::fs::write(path, &bytes[..pos]).map_err(io(path))?;
+    Ok(keep)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -253,6 +275,13 @@ mod tests {
         assert!(!r.truncated);
         assert_eq!(r.frames[2].loads[1], l);
         assert_eq!(r.header.track_model_hash, [1; 32]);
+        // Cut after two frames, then back to the full file.
+        let full = std::fs::read(&p).unwrap();
+        assert_eq!(truncate_frames(&p, 2).unwrap(), 2);
+        let r = Recording::read(&p).unwrap();
+        assert_eq!((r.frames.len(), r.truncated), (2, false));
+        assert_eq!(truncate_frames(&p, 5).unwrap(), 2);
+        std::fs::write(&p, &full).unwrap();
         // Cut the file in the middle of the last frame.
         let bytes = std::fs::read(&p).unwrap();
         std::fs::write(&p, &bytes[..bytes.len() - 5]).unwrap();

@@ -25,6 +25,18 @@ fn dl() -> Deadlines {
 
 fn nop(_: &WindowStats) {}
 
+/// Options for the three-endpoints-in-one-process tests (driver, track and vehicle threads on
+/// two cores): a short fixed spin. The adaptive spin is made for two processes on two cores;
+/// three spinning threads on two cores oversubscribe them (DESIGN §8), which the adaptive
+/// back-off survives but slowly (≈ 10 s here instead of 0.4 s).
+fn three() -> IpcOptions {
+    IpcOptions {
+        spin: Duration::from_micros(50),
+        adaptive_spin: false,
+        ..IpcOptions::default()
+    }
+}
+
 type Solver = std::thread::JoinHandle<Result<(), ProtocolError>>;
 
 /// Start both dummy solvers in threads serving over iceoryx2; returns their join handles.
@@ -37,8 +49,7 @@ fn spawn_solvers(
 ) -> (Solver, Solver) {
     let (id1, c1, o1) = (id.to_string(), cfg.clone(), out.clone());
     let th = std::thread::spawn(move || {
-        let mut t =
-            IpcTransport::open(&id1, "track", End::Solver, "driver", IpcOptions::default())?;
+        let mut t = IpcTransport::open(&id1, "track", End::Solver, "driver", three())?;
         let mut s = DummyTrack::new(
             DummyTrackParams::default(),
             c1.time_step,
@@ -49,13 +60,7 @@ fn spawn_solvers(
     });
     let (id2, c2, o2) = (id.to_string(), cfg.clone(), out);
     let vh = std::thread::spawn(move || {
-        let mut t = IpcTransport::open(
-            &id2,
-            "vehicle",
-            End::Solver,
-            "driver",
-            IpcOptions::default(),
-        )?;
+        let mut t = IpcTransport::open(&id2, "vehicle", End::Solver, "driver", three())?;
         let mut s = DummyVehicle::new(
             DummyVehicleParams::default(),
             c2.time_step,
@@ -68,9 +73,8 @@ fn spawn_solvers(
 }
 
 fn driver_ends(id: &str) -> (RemoteTrack<IpcTransport>, RemoteVehicle<IpcTransport>) {
-    let t = IpcTransport::open(id, "track", End::Driver, "track", IpcOptions::default()).unwrap();
-    let v =
-        IpcTransport::open(id, "vehicle", End::Driver, "vehicle", IpcOptions::default()).unwrap();
+    let t = IpcTransport::open(id, "track", End::Driver, "track", three()).unwrap();
+    let v = IpcTransport::open(id, "vehicle", End::Driver, "vehicle", three()).unwrap();
     (
         RemoteTrack::new(t, "track", dl()),
         RemoteVehicle::new(v, "vehicle", dl()),
@@ -201,4 +205,62 @@ fn a_silent_peer_gives_a_deadline_error_not_a_hang() {
         el >= Duration::from_millis(300) && el < Duration::from_secs(2),
         "{el:?}"
     );
+}
+
+/// Echo every message back after busy-computing for `delay` (a peer with a fixed compute).
+fn echo(id: String, delay: Duration, n: usize) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        let mut t =
+            IpcTransport::open(&id, "echo", End::Solver, "driver", IpcOptions::default()).unwrap();
+        t.wait_for_peer(Duration::from_secs(5), "driver").unwrap();
+        let mut m = Message::boxed();
+        for _ in 0..n {
+            t.recv(&mut m, Duration::from_secs(5), "ping").unwrap();
+            let t0 = Instant::now();
+            while t0.elapsed() < delay {
+                std::hint::spin_loop();
+            }
+            t.send(&m).unwrap();
+        }
+    })
+}
+
+#[test]
+fn the_spin_budget_adapts_to_the_peers_compute_and_stays_capped() {
+    let mut budgets = Vec::new();
+    for (tag, delay) in [("fast", Duration::ZERO), ("slow", Duration::from_millis(1))] {
+        let id = run_id(tag);
+        let mut d =
+            IpcTransport::open(&id, "echo", End::Driver, "echo", IpcOptions::default()).unwrap();
+        let n = 60;
+        let h = echo(id.clone(), delay, n);
+        d.wait_for_peer(Duration::from_secs(5), "echo").unwrap();
+        let mut m = Message::boxed();
+        for w in 0..n as u64 {
+            m.begin(MessageKind::Converged, Role::Driver, w, 0);
+            d.send(&m).unwrap();
+            d.recv(&mut m, Duration::from_secs(5), "echo").unwrap();
+            assert_eq!(m.header.window, w);
+        }
+        h.join().unwrap();
+        budgets.push((d.spin_state(), d.spin_budget()));
+    }
+    // Budget = clamp(3 · s · mean wait, 20 µs, 5 ms). Every wait on the 1 ms peer lasts at
+    // least its compute, so its mean wait is ≥ 1 ms less the EMA's start-up residue
+    // ((7/8)^60 ≈ 3e-4). The scale s (preemption back-off) depends on the machine's load, so
+    // only its range is checked.
+    let cap = IpcOptions::default().spin;
+    for ((mean, scale), budget) in &budgets {
+        assert!((1.0 / 256.0..=1.0).contains(scale), "{scale}");
+        let expect = (3.0 * scale * mean.as_secs_f64()).clamp(20e-6, cap.as_secs_f64());
+        // Both sides rounded to whole nanoseconds (the mean before ×3·s): 10 ns.
+        assert!(
+            (budget.as_secs_f64() - expect).abs() < 1e-8,
+            "{budget:?} vs {expect}"
+        );
+    }
+    // (The fast peer's mean is not compared: with the other tests' threads competing for two
+    // cores, its waits measure the contention.)
+    let slow = budgets[1].0 .0;
+    assert!(slow >= Duration::from_micros(999), "{slow:?}");
 }

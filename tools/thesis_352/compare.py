@@ -7,8 +7,16 @@ write at the four thesis locations, and writes:
 
 * `fig_vertical_<loc>.png`, `fig_lateral_<loc>.png`: rail displacement vs time at each location
   for every case, both rails, plus the differences of Cases 2 and 3 against Case 1 in percent of
-  the Case 1 peak (the thesis' panels (b)), over the thesis' sampling intervals;
+  the larger of the two peaks (the thesis' panels (b)), over the thesis' sampling intervals;
 * `results.md` and `results.json`: peaks per case, rail and location, and the differences.
+
+Time alignment: the moving loads of Case 1 run at exactly 20 m/s; the multibody vehicle of
+Cases 2-3 holds its wheelsets' spin at V/r0 (mb-vehicle: the forward speed is not a prescribed
+coordinate), so it drifts ahead by a few tenths of a percent in the curve (35 ms ≈ 0.7 m by
+s = 580 m). The percentage panels therefore compare each case shifted in time so that its
+leading-bogie passage (the time of the minimum vertical displacement of rail 0 within
+±0.5 s of the nominal arrival) coincides with Case 1's; the shift is reported (`*_shift_s`).
+Unshifted curves are drawn in the left panels.
 
 Lateral displacement is the component along the rail's lateral unit vector n (pointing left,
 horizontal part), from the global (ux, uy) with the design heading of the layout in
@@ -75,6 +83,15 @@ def series(cols, rail, s):
     return cols["time_s"], uz, lat
 
 
+def passage_time(cols, s):
+    """Time of the minimum vertical displacement of rail 0 at s within ±0.5 s of the leading
+    axle's nominal arrival (the leading bogie's passage)."""
+    t, z, _ = series(cols, 0, s)
+    t0 = (s - START_S) / SPEED
+    best = min((zi, ti) for ti, zi in zip(t, z) if t0 - 0.5 <= ti <= t0 + 0.5)
+    return best[1]
+
+
 def main():
     ap = argparse.ArgumentParser()
     for c in ("case1", "case2", "case3"):
@@ -108,6 +125,8 @@ def main():
             tc = (s - START_S) / SPEED
             lo, hi = max(0.0, tc - 1.0), tc + 21.56 / SPEED + 1.0
             for name, (label, cols) in cases.items():
+                shift = passage_time(cols, s) - passage_time(cases["case1"][1], s)
+                res[f"{name}.shift_s"] = shift
                 for rail in (0, 1):
                     t, z, y = series(cols, rail, s)
                     u = z if idx == 1 else y
@@ -121,22 +140,29 @@ def main():
                     peak = max(us, key=abs)
                     res[f"{name}.{rn}.{comp}_peak_m"] = peak
                     if name != "case1":
+                        import numpy as np
                         tr, ur = ref[rail]
-                        m = {round(ti, 9): ui for ti, ui in zip(tr, ur)}
                         rpk = abs(max((ui for ti, ui in zip(tr, ur) if lo <= ti <= hi), key=abs))
-                        diff = [(ti, 100.0 * (ui - m[round(ti, 9)]) / rpk) for ti, ui in sel
-                                if round(ti, 9) in m]
+                        # this case, shifted by -shift, on Case 1's time grid
+                        tt = [ti for ti in tr if lo <= ti <= hi]
+                        ua = np.interp(np.array(tt) + shift, np.array(t), np.array(u))
+                        u1 = np.interp(np.array(tt), np.array(tr), np.array(ur))
+                        # % of the larger peak of the two (Case 1 has no lateral load on the
+                        # straight: its lateral peak is ~0)
+                        den = max(rpk, float(np.max(np.abs(ua))))
+                        diff = list(zip(tt, 100.0 * (ua - u1) / den))
+                        res[f"{name}.{rn}.{comp}_max_abs_diff_m"] = float(np.max(np.abs(ua - u1)))
                         if diff:
                             td, dd = zip(*diff)
                             ax[1].plot(td, dd, styles[name], label=f"{name} − case1, {rn}")
-                            res[f"{name}.{rn}.{comp}_max_diff_pct_of_case1_peak"] = max(dd, key=abs)
+                            res[f"{name}.{rn}.{comp}_max_diff_pct_of_larger_peak"] = float(max(dd, key=abs))
             ax[0].set_xlabel("time [s]")
             ax[0].set_ylabel(f"{comp} rail displacement [mm]")
             ax[0].set_title(f"{loc} (s = {s:g} m)")
             ax[0].legend(fontsize=7)
             ax[0].grid(True)
             ax[1].set_xlabel("time [s]")
-            ax[1].set_ylabel("difference [% of Case 1 peak]")
+            ax[1].set_ylabel("difference, time-aligned [% of the larger peak]")
             ax[1].grid(True)
             if ax[1].lines:
                 ax[1].legend(fontsize=7)

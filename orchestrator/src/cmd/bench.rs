@@ -1,19 +1,21 @@
 //! `railsim bench latency`: window round-trip latency of the coupling with solver dummies
-//! (physics-free participants), median and p99 in µs, for the in-process transport (channels
-//! between threads), the iceoryx2 transport (two solver processes) and direct calls, measured
-//! in the same run.
+//! (physics-free participants), median and p99 in µs, for direct calls, the in-process
+//! transport (channels between threads) and the iceoryx2 transport (a second process),
+//! measured in the same run.
 //!
-//! One window is one explicit coupling pass: Advance → vehicle → Loads, Step → track →
-//! Kinematics, plus the one-way Converged messages: two request-reply round trips. The dummies
-//! have 4 wheels and compute for about a microsecond; that compute is included.
+//! The topology is the one of `railsim run`: the coupling driver runs next to the track (here:
+//! the dummy track, called directly), and the vehicle is reached over the transport. One
+//! window is one explicit coupling pass: Advance → vehicle → Loads (one request–reply round
+//! trip over the transport), the track solve, and the one-way Converged message. The dummies
+//! have 4 wheels and compute for about a microsecond; that compute is included. The iceoryx2
+//! endpoints use the default adaptive spin-then-block wait (`shm_protocol::ipc`).
 
 use super::{input_err, run_err, CmdResult};
 use shm_protocol::driver::CouplingMode;
 use shm_protocol::dummy::{DummyTrack, DummyTrackParams, DummyVehicle, DummyVehicleParams};
-use shm_protocol::sides::{serve_track, serve_vehicle, Deadlines, ServeOptions};
-use shm_protocol::{
-    channel_pair, run_coupled, CouplingConfig, DriverOutputs, RemoteTrack, RemoteVehicle,
-};
+use shm_protocol::ipc::{End, IpcOptions, IpcTransport};
+use shm_protocol::sides::{serve_vehicle, Deadlines, ServeOptions};
+use shm_protocol::{channel_pair, run_coupled, CouplingConfig, DriverOutputs, RemoteVehicle};
 use std::time::{Duration, Instant};
 
 /// Arguments of `railsim bench`.
@@ -70,33 +72,41 @@ fn direct(windows: u64) -> anyhow::Result<Vec<f64>> {
 
 fn channels(windows: u64) -> anyhow::Result<Vec<f64>> {
     let cfg = config(windows);
-    let (td, mut ts) = channel_pair("driver", "track");
     let (vd, mut vs) = channel_pair("driver", "vehicle");
-    let th = std::thread::spawn(move || {
-        let mut s = DummyTrack::new(DummyTrackParams::default(), 1e-4, windows, None);
-        serve_track(&mut ts, &mut s, &ServeOptions::default())
-    });
     let vh = std::thread::spawn(move || {
         let mut s = DummyVehicle::new(DummyVehicleParams::default(), 1e-4, windows, None);
         serve_vehicle(&mut vs, &mut s, &ServeOptions::default())
     });
-    let dl = Deadlines {
-        handshake: Duration::from_secs(10),
-        reply: Duration::from_secs(10),
-    };
-    let mut rt = RemoteTrack::new(td, "track", dl);
-    let mut rv = RemoteVehicle::new(vd, "vehicle", dl);
-    let lat = timed(&cfg, &mut rt, &mut rv)?;
-    th.join()
-        .map_err(|_| anyhow::anyhow!("track thread panicked"))??;
+    let mut t = DummyTrack::new(DummyTrackParams::default(), cfg.time_step, windows, None);
+    let mut rv = RemoteVehicle::new(vd, "vehicle", deadlines());
+    let lat = timed(&cfg, &mut t, &mut rv)?;
     vh.join()
         .map_err(|_| anyhow::anyhow!("vehicle thread panicked"))??;
     Ok(lat)
 }
 
+fn deadlines() -> Deadlines {
+    Deadlines {
+        handshake: Duration::from_secs(20),
+        reply: Duration::from_secs(10),
+    }
+}
+
+/// Kills the child on drop.
+struct ChildGuard(std::process::Child);
+
+impl Drop for ChildGuard {
+    fn drop(&mut self) {
+        if let Ok(None) = self.0.try_wait() {
+            let _ = self.0.kill();
+        }
+        let _ = self.0.wait();
+    }
+}
+
 fn iceoryx2(windows: u64) -> anyhow::Result<(Vec<f64>, std::path::PathBuf)> {
-    // A two-process run of a dummy case through the real launcher (solver processes started
-    // next to this executable), timing each window on the driver side.
+    // The dummy vehicle as a second process (the `dummy-vehicle` participant next to this
+    // executable), the driver and the dummy track here: the layout of `railsim run`.
     let dir = tempfile_dir()?;
     let case = dir.join("bench-latency.toml");
     std::fs::write(
@@ -105,19 +115,45 @@ fn iceoryx2(windows: u64) -> anyhow::Result<(Vec<f64>, std::path::PathBuf)> {
             "[case]\nname = \"bench-latency\"\nkind = \"run\"\n[coupling]\ntime_step = 1e-4\nwindows = {windows}\nmode = \"explicit\"\n[track]\nsolver = \"dummy\"\n[vehicle]\nsolver = \"dummy\"\n"
         ),
     )?;
-    let mut lat = Vec::with_capacity(windows as usize);
-    super::run::launch::execute_timed(
-        &case,
-        &Some(dir.join("out")),
-        super::run::launch::Kind::Run,
-        false,
-        Some(&mut lat),
-    )
-    .map_err(|f| match f {
-        super::Failure::Input(e) | super::Failure::Run(e) => e,
-    })?;
-    let skip = (lat.len() / 100).max(1);
-    Ok((lat.split_off(skip.min(lat.len())), dir))
+    let run_id = super::run::launch::make_run_id();
+    let mut vt = IpcTransport::open(
+        &run_id,
+        "vehicle",
+        End::Driver,
+        "dummy-vehicle",
+        IpcOptions::default(),
+    )?;
+    let bin = super::run::launch::bin_dir()
+        .map_err(|_| anyhow::anyhow!("cannot locate the railsim executable"))?
+        .join("dummy-vehicle");
+    let child = std::process::Command::new(&bin)
+        .arg("--case")
+        .arg(&case)
+        .arg("--run-id")
+        .arg(&run_id)
+        .arg("--out")
+        .arg(&dir)
+        .stdin(std::process::Stdio::null())
+        .spawn()
+        .map_err(|e| anyhow::anyhow!("cannot start {}: {e}", bin.display()))?;
+    let guard = std::rc::Rc::new(std::cell::RefCell::new(ChildGuard(child)));
+    let g = guard.clone();
+    vt.set_liveness(Box::new(move || match g.borrow_mut().0.try_wait() {
+        Ok(Some(st)) => Err(shm_protocol::ProtocolError::PeerDead {
+            peer: "dummy-vehicle".into(),
+            detail: format!("{st}"),
+            waiting_for: "a reply".into(),
+        }),
+        _ => Ok(()),
+    }));
+    let cfg = config(windows);
+    let mut t = DummyTrack::new(DummyTrackParams::default(), cfg.time_step, windows, None);
+    let mut rv = RemoteVehicle::new(vt, "dummy-vehicle", deadlines());
+    let lat = timed(&cfg, &mut t, &mut rv)?;
+    drop(rv);
+    drop(guard);
+    shm_protocol::ipc::cleanup_dead_nodes();
+    Ok((lat, dir))
 }
 
 fn tempfile_dir() -> anyhow::Result<std::path::PathBuf> {
@@ -148,16 +184,16 @@ pub fn run(a: &Args) -> CmdResult {
         a.windows
     );
     println!(
-        "{:<28} {:>12} {:>12}",
+        "{:<32} {:>12} {:>12}",
         "transport", "median [µs]", "p99 [µs]"
     );
     for (name, v) in [
         ("direct calls (reference)", &mut d),
-        ("in-process (channels)", &mut c),
-        ("iceoryx2 (two processes)", &mut i),
+        ("in-process (channels, thread)", &mut c),
+        ("iceoryx2 (vehicle process)", &mut i),
     ] {
         let (m, p) = median_p99(v);
-        println!("{name:<28} {m:>12.2} {p:>12.2}");
+        println!("{name:<32} {m:>12.2} {p:>12.2}");
     }
     Ok(())
 }

@@ -9,7 +9,23 @@
 //!
 //! Summary keys: `windows.completed`, `windows.unconverged`, `time.simulated_s`,
 //! `iterations.total`, `iterations.max_per_window`, `wall.total_s`, `wall.mb_compute_s`,
-//! `wall.fe_compute_s`, `wall.wait_s`, `wall.exchange_s`, `coupling.overhead_share`.
+//! `wall.fe_compute_s`, `wall.wait_s`, `wall.exchange_s`, `coupling.overhead_share`,
+//! `coupling.overhead_share_beyond_slower` (and `iterations.mean_per_window`, plus the
+//! headline numbers of a real-solver run).
+//!
+//! **Coupling overhead.** With `W = wall.total_s` (the wall time of the window loop, measured
+//! by the driver), `F = wall.fe_compute_s` and `M = wall.mb_compute_s` (the solvers' own
+//! compute wall times, measured inside each solver call and reported with each reply):
+//!
+//! * `coupling.overhead_share = (W − F − M) / W`: the share of the wall time spent in
+//!   neither solver's compute — waiting for replies beyond the peer's compute, writing and
+//!   reading messages, the driver's own work (residuals, relaxation, log and recording
+//!   writes). This is the "share of wall time spent waiting and exchanging". The
+//!   coupling is block Gauss–Seidel (the vehicle, then the track, in turn), so the solvers
+//!   never compute at the same time and `W ≥ F + M`.
+//! * `coupling.overhead_share_beyond_slower = (W − max(F, M)) / W`: the share beyond the
+//!   slower solver's compute. Because of the sequential coupling it is at least `min(F, M)/W`
+//!   (the faster solver's compute), whatever the transport.
 
 pub mod launch;
 

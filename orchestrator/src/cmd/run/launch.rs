@@ -1,12 +1,20 @@
 //! Launch and supervise a co-simulation (`railsim run` and `railsim replay`).
 //!
-//! Two-process mode (the default): the orchestrator opens its ends of the iceoryx2 channels
-//! `track` and `vehicle` of a fresh run id, starts the solver binaries found next to its own
-//! executable (or in `RAILSIM_BIN_DIR`), and runs the coupling driver over remote proxies.
-//! While waiting it checks every ≤10 ms whether a child has exited (naming it and its exit
-//! status or signal), and the transports check heartbeats, dead iceoryx2 nodes and deadlines.
-//! On failure it sends Abort to the survivors, gives them 0.5 s to exit, kills what is left,
-//! removes dead nodes' stale resources, and records `Failed { reason }` in the manifest.
+//! Two-process mode (the default): two busy processes, one per core. The orchestrator opens
+//! its end of the status channel `control` of a fresh run id and starts the solver binaries
+//! found next to its own executable (or in `RAILSIM_BIN_DIR`): the vehicle (or force
+//! replayer), then the track, which **hosts the coupling driver**
+//! ([`shm_protocol::participant::host_driver`]: the local FE side and a remote vehicle over
+//! the iceoryx2 channel `vehicle`) and writes `coupling.csv` and `recording.rsrec`. The
+//! orchestrator supervises: it shows the host's `Progress` messages, checks every ≤50 ms
+//! (blocked on the status channel, never spinning) whether a child has exited (naming it and
+//! its exit status or signal; a child killed by a signal is named first), watches the host's
+//! heartbeats and the deadlines. The host itself watches the vehicle (heartbeats, dead
+//! iceoryx2 node, reply deadline) and reports its failures with `Abort` (the full reason is the
+//! last line of its log). On failure the orchestrator sends Abort to the host, gives the
+//! children 0.5 s to exit, kills what is left, removes dead nodes' stale resources, cuts the
+//! outputs to the last complete window ([`reconcile_outputs`]) and records
+//! `Failed { reason }` in the manifest.
 //!
 //! In-process mode (`--in-process`): the same driver calls the solvers directly; the outputs
 //! are bit-identical to the two-process run's.
@@ -16,10 +24,12 @@ use run_output::{RunDir, RunEnd};
 use shm_protocol::case::{LoadedCase, TrackSpec, VehicleSpec};
 use shm_protocol::dummy::{DummyTrack, DummyVehicle, Replayer};
 use shm_protocol::ipc::{cleanup_dead_nodes, End, IpcOptions, IpcTransport};
-use shm_protocol::sides::Deadlines;
+use shm_protocol::msg::AbortCode;
+use shm_protocol::participant::CONTROL_CHANNEL;
+use shm_protocol::Transport as _;
 use shm_protocol::{
-    run_coupled, CouplingConfig, DriverOutputs, DriverReport, ProtocolError, RemoteTrack,
-    RemoteVehicle, TrackSide, VehicleSide, WindowStats,
+    run_coupled, CouplingConfig, DriverOutputs, DriverReport, Message, MessageKind, ProtocolError,
+    Role, TrackSide, VehicleSide, WindowStats,
 };
 use std::cell::RefCell;
 use std::collections::BTreeMap;
@@ -86,7 +96,7 @@ fn binaries(lc: &LoadedCase, kind: Kind) -> (&'static str, &'static str) {
 }
 
 /// Where the solver binaries are: `RAILSIM_BIN_DIR`, else the folder of this executable.
-fn bin_dir() -> Result<PathBuf, Failure> {
+pub(crate) fn bin_dir() -> Result<PathBuf, Failure> {
     if let Some(d) = std::env::var_os("RAILSIM_BIN_DIR") {
         return Ok(PathBuf::from(d));
     }
@@ -126,6 +136,8 @@ fn last_line(path: &Path) -> Option<String> {
 #[derive(Debug)]
 struct Child {
     name: String,
+    /// `track` or `vehicle`.
+    role: &'static str,
     log: PathBuf,
     proc: std::process::Child,
     status: Option<ExitStatus>,
@@ -138,14 +150,38 @@ struct Children {
 }
 
 impl Children {
-    /// Error if a child has exited unsuccessfully (exit 0 only follows Finish).
-    fn check(&mut self) -> Result<(), ProtocolError> {
+    /// Collect the exit status of children that have exited.
+    fn poll(&mut self) {
         for c in &mut self.list {
             if c.status.is_none() {
                 if let Ok(Some(st)) = c.proc.try_wait() {
                     c.status = Some(st);
                 }
             }
+        }
+    }
+
+    /// A child killed by a signal (the root cause when both have stopped).
+    fn killed_by_signal(&mut self) -> Option<ProtocolError> {
+        self.poll();
+        self.list.iter().find_map(|c| {
+            let st = c.status?;
+            st.signal()?;
+            Some(ProtocolError::PeerDead {
+                peer: c.name.clone(),
+                detail: describe(st),
+                waiting_for: "a reply".into(),
+            })
+        })
+    }
+
+    /// Error if a child has exited unsuccessfully (exit 0 only follows Finish); a child killed
+    /// by a signal is named first.
+    fn check(&mut self) -> Result<(), ProtocolError> {
+        if let Some(e) = self.killed_by_signal() {
+            return Err(e);
+        }
+        for c in &mut self.list {
             if let Some(st) = c.status {
                 if !st.success() {
                     let mut detail = describe(st);
@@ -244,7 +280,7 @@ impl Progress<'_> {
     }
 }
 
-fn make_run_id() -> String {
+pub(crate) fn make_run_id() -> String {
     let n = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.subsec_nanos())
@@ -328,6 +364,13 @@ pub fn execute_timed(
     }
     rd.set_extra("coupling", serde_json::to_value(&cfg).unwrap_or_default());
     rd.set_extra(
+        "overhead_definition",
+        serde_json::json!({
+            "coupling.overhead_share": "(wall.total_s - wall.fe_compute_s - wall.mb_compute_s) / wall.total_s",
+            "coupling.overhead_share_beyond_slower": "(wall.total_s - max(wall.fe_compute_s, wall.mb_compute_s)) / wall.total_s",
+        }),
+    );
+    rd.set_extra(
         "mode",
         serde_json::json!(if in_process {
             "in-process"
@@ -357,9 +400,15 @@ pub fn execute_timed(
             progress.update(s)
         })
     } else {
-        two_process(&lc, &cfg, kind, &mut rd, &outputs, &mut progress)
+        two_process(&lc, &cfg, kind, &mut rd, &mut progress)
     };
-    let (t_done, w_done) = (progress.time, progress.done);
+    let (mut t_done, mut w_done) = (progress.time, progress.done);
+    if result.is_err() {
+        // The outputs of a failed run end at its last complete window (a process killed
+        // between two files' writes may leave one file a window ahead: trim it).
+        w_done = reconcile_outputs(&dir);
+        t_done = w_done as f64 * cfg.time_step;
+    }
     for f in [
         "coupling.csv",
         "recording.rsrec",
@@ -417,6 +466,50 @@ pub fn execute_timed(
     }
 }
 
+/// After a failed run: the number of complete windows in `coupling.csv` (rows ending in a
+/// newline); the recording is cut to that many frames, and rows of later windows are removed
+/// from `track.csv` / `vehicle.csv` (and a partial last row, if any). Returns the count.
+fn reconcile_outputs(dir: &Path) -> u64 {
+    let log = dir.join("coupling.csv");
+    let Ok(text) = std::fs::read_to_string(&log) else {
+        return 0;
+    };
+    let complete = &text[..text.rfind('\n').map(|i| i + 1).unwrap_or(0)];
+    if complete.len() != text.len() {
+        let _ = std::fs::write(&log, complete);
+    }
+    let windows = complete.lines().count().saturating_sub(1) as u64;
+    let rec = dir.join("recording.rsrec");
+    if rec.is_file() {
+        let _ = shm_protocol::record::truncate_frames(&rec, windows);
+    }
+    for f in ["track.csv", "vehicle.csv"] {
+        let p = dir.join(f);
+        let Ok(t) = std::fs::read_to_string(&p) else {
+            continue;
+        };
+        let mut out = String::with_capacity(t.len());
+        let mut changed = false;
+        for (i, l) in t.split_inclusive('\n').enumerate() {
+            let keep = l.ends_with('\n')
+                && (i == 0
+                    || l.split(',')
+                        .next()
+                        .and_then(|w| w.parse::<u64>().ok())
+                        .is_some_and(|w| w < windows));
+            if keep {
+                out.push_str(l);
+            } else {
+                changed = true;
+            }
+        }
+        if changed {
+            let _ = std::fs::write(&p, out);
+        }
+    }
+    windows
+}
+
 /// Column `name` of a CSV file as numbers (empty when the file or column is missing).
 fn csv_column(path: &Path, name: &str) -> Vec<Vec<f64>> {
     let Ok(text) = std::fs::read_to_string(path) else {
@@ -470,6 +563,20 @@ fn headlines(dir: &Path) -> BTreeMap<String, f64> {
     h
 }
 
+/// The coupling overhead of a run (see the `railsim run` module doc): with `W` the wall time
+/// of the window loop, `F` and `M` the FE and MB compute wall times,
+/// `coupling.overhead_share = (W − F − M) / W` (time in neither solver: waiting, exchange,
+/// driver bookkeeping, logs) and `coupling.overhead_share_beyond_slower = (W − max(F, M)) / W`.
+/// Both clamped to `[0, 1]`; 0 when `W = 0`.
+pub fn overhead_shares(r: &DriverReport) -> (f64, f64) {
+    if r.wall <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let a = (r.wall - r.mb_compute - r.fe_compute) / r.wall;
+    let b = (r.wall - r.mb_compute.max(r.fe_compute)) / r.wall;
+    (a.clamp(0.0, 1.0), b.clamp(0.0, 1.0))
+}
+
 fn summary(cfg: &CouplingConfig, r: &DriverReport) -> BTreeMap<String, serde_json::Value> {
     use serde_json::json;
     let mut s = BTreeMap::new();
@@ -490,12 +597,12 @@ fn summary(cfg: &CouplingConfig, r: &DriverReport) -> BTreeMap<String, serde_jso
     s.insert("wall.fe_compute_s".into(), json!(r.fe_compute));
     s.insert("wall.wait_s".into(), json!(r.wait));
     s.insert("wall.exchange_s".into(), json!(r.exchange));
-    let share = if r.wall > 0.0 {
-        ((r.wall - r.mb_compute - r.fe_compute) / r.wall).max(0.0)
-    } else {
-        0.0
-    };
+    let (share, beyond_slower) = overhead_shares(r);
     s.insert("coupling.overhead_share".into(), json!(share));
+    s.insert(
+        "coupling.overhead_share_beyond_slower".into(),
+        json!(beyond_slower),
+    );
     s
 }
 
@@ -504,7 +611,6 @@ fn two_process(
     cfg: &CouplingConfig,
     kind: Kind,
     rd: &mut RunDir,
-    outputs: &DriverOutputs,
     progress: &mut Progress<'_>,
 ) -> Result<DriverReport, ProtocolError> {
     let cleaned = cleanup_dead_nodes();
@@ -513,13 +619,17 @@ fn two_process(
     }
     let run_id = make_run_id();
     let sup = &lc.case.supervision;
+    // The status channel to the driver-hosting track process: block, never spin (railsim is
+    // the supervisor; it must not take a core from the solvers).
     let opts = IpcOptions {
         heartbeat_timeout: sup.heartbeat(),
+        spin: Duration::ZERO,
+        adaptive_spin: false,
+        slice: Duration::from_millis(50),
         ..IpcOptions::default()
     };
     let (tbin, vbin) = binaries(lc, kind);
-    let mut t_tr = IpcTransport::open(&run_id, "track", End::Driver, tbin, opts.clone())?;
-    let mut v_tr = IpcTransport::open(&run_id, "vehicle", End::Driver, vbin, opts)?;
+    let mut ctl = IpcTransport::open(&run_id, CONTROL_CHANNEL, End::Driver, tbin, opts)?;
     let dir = bin_dir().map_err(|_| ProtocolError::Ipc {
         op: "locate solver binaries",
         detail: "cannot find the railsim executable's folder".into(),
@@ -531,7 +641,8 @@ fn two_process(
     })?;
     let children = Rc::new(RefCell::new(Children::default()));
     let mut procs = serde_json::Map::new();
-    for (role, bin) in [("track", tbin), ("vehicle", vbin)] {
+    // The vehicle first, so that the track host can name it (binary and pid) in diagnostics.
+    for (role, bin) in [("vehicle", vbin), ("track", tbin)] {
         let exe = dir.join(bin);
         if !exe.is_file() {
             return Err(ProtocolError::Ipc {
@@ -554,13 +665,18 @@ fn two_process(
             path: log.clone(),
             source,
         })?;
-        let child = Command::new(&exe)
-            .arg("--case")
+        let mut cmd = Command::new(&exe);
+        cmd.arg("--case")
             .arg(&lc.path)
             .arg("--run-id")
             .arg(&run_id)
             .arg("--out")
-            .arg(rd.path())
+            .arg(rd.path());
+        if role == "track" {
+            let vname = children.borrow().list[0].name.clone();
+            cmd.arg("--peer-name").arg(vname);
+        }
+        let child = cmd
             .stdin(Stdio::null())
             .stdout(f)
             .stderr(f2)
@@ -576,6 +692,7 @@ fn two_process(
         );
         children.borrow_mut().list.push(Child {
             name: format!("{bin} (pid {pid})"),
+            role,
             log,
             proc: child,
             status: None,
@@ -584,23 +701,25 @@ fn two_process(
     }
     rd.set_extra("processes", serde_json::Value::Object(procs.clone()));
     rd.set_extra("run_id", serde_json::json!(run_id));
+    rd.set_extra(
+        "driver",
+        serde_json::json!("hosted by the track process (two solver processes, one per core)"),
+    );
     let _ = rd.write_json("processes.json", &serde_json::Value::Object(procs));
     let _ = rd.write_manifest();
-    for tr in [&mut t_tr, &mut v_tr] {
-        let c = children.clone();
-        tr.set_liveness(Box::new(move || c.borrow_mut().check()));
+    let host = children.borrow().list[1].name.clone();
+    ctl.set_peer(&host);
+    let c = children.clone();
+    ctl.set_liveness(Box::new(move || c.borrow_mut().check()));
+    let r = supervise(&mut ctl, cfg, sup, &host, &children, progress);
+    if let Err(e) = &r {
+        // Tell the host (if alive) to stop; it sees this within 10 ms while waiting.
+        let mut m = Message::boxed();
+        m.begin(MessageKind::Abort, Role::Driver, 0, 0);
+        m.header.code = e.abort_code() as u32;
+        m.set_text(&e.to_string());
+        let _ = ctl.send(&m);
     }
-    let (tname, vname) = {
-        let c = children.borrow();
-        (c.list[0].name.clone(), c.list[1].name.clone())
-    };
-    let deadlines = Deadlines {
-        handshake: sup.handshake(),
-        reply: sup.reply(),
-    };
-    let mut rt = RemoteTrack::new(t_tr, &tname, deadlines);
-    let mut rv = RemoteVehicle::new(v_tr, &vname, deadlines);
-    let r = run_coupled(cfg, &mut rt, &mut rv, outputs, &mut |s| progress.update(s));
     let grace = if r.is_ok() {
         Duration::from_secs(5)
     } else {
@@ -614,11 +733,89 @@ fn two_process(
             .map(|(n, s)| format!("{n}: {s}"))
             .collect::<Vec<_>>()),
     );
-    drop(rt);
-    drop(rv);
+    drop(ctl);
     cleanup_dead_nodes();
     let rep = r?;
     // After a clean finish every child must have exited successfully.
     children.borrow_mut().check()?;
     Ok(rep)
+}
+
+/// Follow the host's status messages until `Finished` (the run's totals) or a failure: the
+/// host's `Abort` (its full reason is the last line of its log), a child that exited, the
+/// host's heartbeats stopping, or a deadline.
+fn supervise(
+    ctl: &mut IpcTransport,
+    cfg: &CouplingConfig,
+    sup: &shm_protocol::case::Supervision,
+    host: &str,
+    children: &Rc<RefCell<Children>>,
+    progress: &mut Progress<'_>,
+) -> Result<DriverReport, ProtocolError> {
+    let mut m = Message::boxed();
+    let mut first = true;
+    loop {
+        // Until the first window: start-up, model building and the handshake.
+        let deadline = if first {
+            sup.handshake() + sup.reply()
+        } else {
+            sup.reply()
+        };
+        let kind = ctl.recv(&mut m, deadline, "progress of the run")?;
+        first = false;
+        match kind {
+            MessageKind::Progress => {
+                let st = WindowStats {
+                    window: m.header.window.saturating_sub(1),
+                    time: m.header.window as f64 * cfg.time_step,
+                    iterations: m.header.iteration,
+                    ..WindowStats::default()
+                };
+                progress.update(&st);
+            }
+            MessageKind::Finished => return Ok(m.report()),
+            MessageKind::Abort => {
+                let text = m.text();
+                // The host exits right after its Abort; a child killed by a signal meanwhile
+                // is the root cause, else the host's full reason from its log.
+                let t0 = Instant::now();
+                while t0.elapsed() < Duration::from_millis(500) {
+                    let mut c = children.borrow_mut();
+                    c.poll();
+                    if c.list.iter().all(|c| c.status.is_some()) {
+                        break;
+                    }
+                    drop(c);
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                let mut c = children.borrow_mut();
+                if let Some(e) = c.killed_by_signal() {
+                    return Err(e);
+                }
+                let reason = c
+                    .list
+                    .iter()
+                    .find(|c| c.role == "track")
+                    .and_then(|c| last_line(&c.log))
+                    .map(|l| l.split_once(": ").map(|(_, r)| r.to_string()).unwrap_or(l))
+                    .unwrap_or(text);
+                return Err(ProtocolError::HostFailed {
+                    host: host.into(),
+                    code: AbortCode::from_raw(m.header.code),
+                    reason,
+                });
+            }
+            other => {
+                return Err(ProtocolError::Unexpected {
+                    from: host.into(),
+                    found: other,
+                    window: m.header.window,
+                    iteration: m.header.iteration,
+                    expected: "Progress, Finished or Abort",
+                    expected_window: m.header.window,
+                    expected_iteration: 0,
+                })
+            }
+        }
+    }
 }
