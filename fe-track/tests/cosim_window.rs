@@ -172,3 +172,75 @@ fn shipped_cosim_track_builds_with_window_and_histories() {
     assert!(st.active_dofs < side.solver().model().dof_count() / 5);
     assert_eq!(side.solver().model().geometry.rail_spacing(), 1.7);
 }
+
+/// Regression (thesis §3.5.2 Case 3 diverged where a wheel's tread patch vanished): with a
+/// `static_equilibrium` start the FE sends kinematics relative to the t0 static motion of the
+/// rail cross-section under each wheel. Two patches of one wheel at different places on the
+/// rail head (tread at +4 mm, flange root at −30 mm, 10 mm lower) must describe the SAME
+/// cross-section motion: `u_sent − θ_sent × e` (e = n·lat + b·vert, the point's offset) must
+/// agree between them. With the old reference (the t0 kinematics of the first patch's point)
+/// they differed by θ0 × Δe, here ≈ 1e-4 m (static rail roll under the 8 kN lateral load
+/// on pads of torsional stiffness 1.3e5 N·m/rad, patches 34 mm apart). Straight track: the rail
+/// frame is the element frame, so the agreement is to rounding (|u| ~ 1e-3 m → 1e-12 bound).
+#[test]
+fn both_patches_of_a_wheel_send_the_same_cross_section_motion() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut side = FeTrackSide::new(
+        &write_track(dir.path(), false),
+        DT,
+        10,
+        StartMode::StaticEquilibrium,
+        None,
+    )
+    .unwrap();
+    let geom = side.solver().model().geometry.clone();
+    let patch = |p: u32, lat: f64, vert: f64, fy: f64, fz: f64| ContactLoad {
+        wheel: 0,
+        patch: p,
+        point: coupling::RailPoint {
+            rail: 0,
+            _pad: 0,
+            s: 60.3,
+            offset: [lat, vert],
+        },
+        force: [0.0, fy, fz],
+        moment: [0.0; 3],
+    };
+    let loads = vec![
+        patch(0, 0.004, 0.0, -2e3, -40e3),
+        patch(1, -0.030, -0.010, -6e3, -15e3),
+        ContactLoad {
+            wheel: 1,
+            patch: 0,
+            point: rp(1, 60.3),
+            force: [0.0, 2e3, -55e3],
+            moment: [0.0; 3],
+        },
+    ];
+    side.announce().unwrap();
+    side.initial_loads(&loads).unwrap();
+    side.accept(&InitInfo::default()).unwrap();
+    let mut kin = Vec::new();
+    side.solve(&WindowCtx::new(0, 0, DT), &loads, &mut kin)
+        .unwrap();
+    let section = |i: usize| {
+        let l = &loads[i];
+        let f = geom.rail_frame(l.point.rail, l.point.s);
+        let e = f.n * l.point.offset[0] + f.b * l.point.offset[1];
+        let th = nalgebra::Vector3::from(kin[i].rotation);
+        nalgebra::Vector3::from(kin[i].displacement) - th.cross(&e)
+    };
+    let (a, b) = (section(0), section(1));
+    assert!((a - b).norm() < 1e-12, "patch 0 {a:?} vs patch 1 {b:?}");
+    // and the rail does roll here, so the check is not vacuous: θ0 × Δe ≫ the bound
+    let mut k_abs = Vec::new();
+    side.solve(&WindowCtx::new(0, 1, DT), &loads, &mut k_abs)
+        .unwrap();
+    let roll = side
+        .solver()
+        .rail_kinematics(&loads[1].point)
+        .unwrap()
+        .rotation;
+    let droll = nalgebra::Vector3::from(roll).norm() * 0.0344;
+    assert!(droll > 1e-6, "static rail roll × patch distance only {droll:e} m");
+}
