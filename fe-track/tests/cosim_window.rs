@@ -242,5 +242,8 @@ fn both_patches_of_a_wheel_send_the_same_cross_section_motion() {
         .unwrap()
         .rotation;
     let droll = nalgebra::Vector3::from(roll).norm() * 0.0344;
-    assert!(droll > 1e-6, "static rail roll × patch distance only {droll:e} m");
+    assert!(
+        droll > 1e-6,
+        "static rail roll × patch distance only {droll:e} m"
+    );
 }
