@@ -767,6 +767,13 @@ fn run_inner(
             let same_points = have_prev_r
                 && prev_keys.len() == loads.len()
                 && prev_keys.iter().zip(&loads).all(|(a, l)| *a == key(l));
+            if !same_points {
+                // A new point set (a patch appeared or vanished): the last ω belongs to another
+                // residual vector, and an extrapolating Aitken factor (up to ±2) applied to it
+                // drove thesis §3.5.2 Case 3 off (residual 6e-5 m after 30 iterations at the
+                // window where a 0.3 kN tread patch flickered). Restart from the relaxation.
+                omega = cfg.relaxation;
+            }
             if cfg.acceleration == Acceleration::Aitken && same_points {
                 let mut num = 0.0;
                 let mut den = 0.0;
