@@ -125,6 +125,11 @@ def main():
             tc = (s - START_S) / SPEED
             lo, hi = max(0.0, tc - 1.0), tc + 21.56 / SPEED + 1.0
             for name, (label, cols) in cases.items():
+                if cols["time_s"][-1] < hi:
+                    # this run stopped before the whole vehicle passed the location
+                    res[f"{name}.reached"] = False
+                    continue
+                res[f"{name}.reached"] = True
                 shift = passage_time(cols, s) - passage_time(cases["case1"][1], s)
                 res[f"{name}.shift_s"] = shift
                 for rail in (0, 1):
