@@ -6,51 +6,11 @@
 //! has a deadline.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-const RAILSIM: &str = env!("CARGO_BIN_EXE_railsim");
-
-struct Guard(Option<Child>);
-
-impl Drop for Guard {
-    fn drop(&mut self) {
-        if let Some(c) = self.0.as_mut() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
-fn run_to_end(args: &[&str], deadline: Duration) -> Output {
-    let c = Command::new(RAILSIM)
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn railsim");
-    let mut g = Guard(Some(c));
-    let t0 = Instant::now();
-    loop {
-        if let Ok(Some(_)) = g.0.as_mut().unwrap().try_wait() {
-            break;
-        }
-        assert!(
-            t0.elapsed() < deadline,
-            "railsim did not exit within {deadline:?}"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    g.0.take().unwrap().wait_with_output().expect("output")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn configs() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs")
-}
+mod common;
+use common::*;
 
 /// The quickstart case, shortened to `windows` windows of 2e-4 s, with absolute paths.
 fn case(dir: &Path, name: &str, windows: u64, start: &str) -> PathBuf {
