@@ -173,15 +173,15 @@ fn shipped_cosim_track_builds_with_window_and_histories() {
     assert_eq!(side.solver().model().geometry.rail_spacing(), 1.7);
 }
 
-/// Regression (thesis §3.5.2 Case 3 diverged where a wheel's tread patch vanished): with a
-/// `static_equilibrium` start the FE sends kinematics relative to the t0 static motion of the
-/// rail cross-section under each wheel. Two patches of one wheel at different places on the
-/// rail head (tread at +4 mm, flange root at −30 mm, 10 mm lower) must describe the SAME
-/// cross-section motion: `u_sent − θ_sent × e` (e = n·lat + b·vert, the point's offset) must
-/// agree between them. With the old reference (the t0 kinematics of the first patch's point)
-/// they differed by θ0 × Δe, here ≈ 1e-4 m (static rail roll under the 8 kN lateral load
-/// on pads of torsional stiffness 1.3e5 N·m/rad, patches 34 mm apart). Straight track: the rail
-/// frame is the element frame, so the agreement is to rounding (|u| ~ 1e-3 m → 1e-12 bound).
+/// Regression (thesis §3.5.2 Case 3 diverged where a wheel's tread patch vanished): two patches
+/// of one wheel at different places on the rail head (tread at +4 mm, flange root at −30 mm,
+/// 10 mm lower) must describe the SAME motion of the rail cross-section. The FE sends each
+/// point's kinematics relative to the t0 static state under that wheel, taken at the point's
+/// own offset; the vehicle side recovers the cross-section motion as `u − θ × e`
+/// (e = n·lat + b·vert). That must agree between the patches. With the old reference (the t0
+/// kinematics of the first patch's point) they differed by θ0 × Δe, and the wheel's rail
+/// jumped when its first patch vanished. Straight track, same s: equal to rounding
+/// (|u| ~ 1e-4 m → 1e-12 bound); θ × Δe is asserted ≫ that, so the check is not vacuous.
 #[test]
 fn both_patches_of_a_wheel_send_the_same_cross_section_motion() {
     let dir = tempfile::tempdir().unwrap();
@@ -220,11 +220,20 @@ fn both_patches_of_a_wheel_send_the_same_cross_section_motion() {
     side.announce().unwrap();
     side.initial_loads(&loads).unwrap();
     side.accept(&InitInfo::default()).unwrap();
+    // The loads grow in window 0 (vertical ×1.5, lateral ×3), so the rail moves and rolls
+    // relative to its t0 static state.
+    let later: Vec<ContactLoad> = loads
+        .iter()
+        .map(|l| ContactLoad {
+            force: [0.0, 3.0 * l.force[1], 1.5 * l.force[2]],
+            ..*l
+        })
+        .collect();
     let mut kin = Vec::new();
-    side.solve(&WindowCtx::new(0, 0, DT), &loads, &mut kin)
+    side.solve(&WindowCtx::new(0, 0, DT), &later, &mut kin)
         .unwrap();
     let section = |i: usize| {
-        let l = &loads[i];
+        let l = &later[i];
         let f = geom.rail_frame(l.point.rail, l.point.s);
         let e = f.n * l.point.offset[0] + f.b * l.point.offset[1];
         let th = nalgebra::Vector3::from(kin[i].rotation);
@@ -232,18 +241,12 @@ fn both_patches_of_a_wheel_send_the_same_cross_section_motion() {
     };
     let (a, b) = (section(0), section(1));
     assert!((a - b).norm() < 1e-12, "patch 0 {a:?} vs patch 1 {b:?}");
-    // and the rail does roll here, so the check is not vacuous: θ0 × Δe ≫ the bound
-    let mut k_abs = Vec::new();
-    side.solve(&WindowCtx::new(0, 1, DT), &loads, &mut k_abs)
-        .unwrap();
-    let roll = side
-        .solver()
-        .rail_kinematics(&loads[1].point)
-        .unwrap()
-        .rotation;
-    let droll = nalgebra::Vector3::from(roll).norm() * 0.0344;
+    // not vacuous: the relative roll times the patches' distance is far above the bound, and
+    // the rail did move
+    let droll = nalgebra::Vector3::from(kin[1].rotation).norm() * 0.0344;
     assert!(
-        droll > 1e-6,
-        "static rail roll × patch distance only {droll:e} m"
+        droll > 1e-7,
+        "relative rail roll × patch distance only {droll:e} m"
     );
+    assert!(a.norm() > 1e-6, "the rail hardly moved: {a:?}");
 }
