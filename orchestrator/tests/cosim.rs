@@ -3,43 +3,11 @@
 //! wait has a deadline, so a failing test never hangs.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-const RAILSIM: &str = env!("CARGO_BIN_EXE_railsim");
-
-/// Kills the child on drop.
-struct Guard(Option<Child>);
-
-impl Drop for Guard {
-    fn drop(&mut self) {
-        if let Some(c) = self.0.as_mut() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
-impl Guard {
-    /// Wait for exit with a deadline; returns the output.
-    fn wait(mut self, deadline: Duration) -> (Output, Duration) {
-        let mut c = self.0.take().expect("child");
-        let t0 = Instant::now();
-        loop {
-            if let Ok(Some(_)) = c.try_wait() {
-                break;
-            }
-            if t0.elapsed() > deadline {
-                let _ = c.kill();
-                let _ = c.wait();
-                panic!("railsim did not exit within {deadline:?}");
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        let el = t0.elapsed();
-        (c.wait_with_output().expect("output"), el)
-    }
-}
+mod common;
+use common::{deterministic_log, s, spawn};
 
 fn case(dir: &Path, name: &str, windows: u64, track_extra: &str, vehicle_extra: &str) -> PathBuf {
     let p = dir.join(format!("{name}.toml"));
@@ -70,22 +38,8 @@ wheels = 4
     p
 }
 
-fn spawn(args: &[&str]) -> Guard {
-    let c = Command::new(RAILSIM)
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn railsim");
-    Guard(Some(c))
-}
-
 fn run_to_end(args: &[&str]) -> Output {
-    spawn(args).wait(Duration::from_secs(60)).0
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    common::run_to_end(args, Duration::from_secs(60))
 }
 
 fn manifest(out: &Path) -> serde_json::Value {
@@ -96,16 +50,6 @@ fn lines(p: &Path) -> usize {
     std::fs::read_to_string(p)
         .map(|t| t.lines().count())
         .unwrap_or(0)
-}
-
-/// Columns of the coupling log that do not hold wall times.
-fn deterministic_log(p: &Path) -> String {
-    std::fs::read_to_string(p)
-        .unwrap()
-        .lines()
-        .map(|l| l.split(',').take(9).collect::<Vec<_>>().join(","))
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 #[test]

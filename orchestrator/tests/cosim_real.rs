@@ -34,15 +34,6 @@ fn case(dir: &Path, name: &str, windows: u64, start: &str) -> PathBuf {
     p
 }
 
-fn deterministic_log(p: &Path) -> String {
-    std::fs::read_to_string(p)
-        .unwrap()
-        .lines()
-        .map(|l| l.split(',').take(9).collect::<Vec<_>>().join(","))
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
 #[test]
 fn real_two_process_run_equals_in_process_run_and_replay_reproduces_the_fe_outputs() {
     let d = tempfile::tempdir().unwrap();

@@ -1,5 +1,6 @@
-//! Helpers shared by the orchestrator's process-level tests: run `railsim` to its end under a
-//! deadline (killed and reaped on any exit path), paths.
+//! Helpers shared by the orchestrator's process-level tests: spawn `railsim`, wait for it under
+//! a deadline (killed and reaped on any exit path), paths, the deterministic part of a
+//! coupling log.
 #![allow(dead_code)] // each test crate uses its own subset
 
 use std::path::{Path, PathBuf};
@@ -20,27 +21,42 @@ impl Drop for Guard {
     }
 }
 
-/// Run `railsim ARGS` to its end; panics if it runs longer than `deadline`.
-pub fn run_to_end(args: &[&str], deadline: Duration) -> Output {
+impl Guard {
+    /// Wait for exit with a deadline (killed and panics past it); the output and the time
+    /// it took.
+    pub fn wait(mut self, deadline: Duration) -> (Output, Duration) {
+        let mut c = self.0.take().expect("child");
+        let t0 = Instant::now();
+        loop {
+            if let Ok(Some(_)) = c.try_wait() {
+                break;
+            }
+            if t0.elapsed() > deadline {
+                let _ = c.kill();
+                let _ = c.wait();
+                panic!("railsim did not exit within {deadline:?}");
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let el = t0.elapsed();
+        (c.wait_with_output().expect("output"), el)
+    }
+}
+
+/// Spawn `railsim ARGS` with piped stdout/stderr.
+pub fn spawn(args: &[&str]) -> Guard {
     let c = Command::new(RAILSIM)
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("spawn railsim");
-    let mut g = Guard(Some(c));
-    let t0 = Instant::now();
-    loop {
-        if let Ok(Some(_)) = g.0.as_mut().unwrap().try_wait() {
-            break;
-        }
-        assert!(
-            t0.elapsed() < deadline,
-            "railsim did not exit within {deadline:?}"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    g.0.take().unwrap().wait_with_output().expect("output")
+    Guard(Some(c))
+}
+
+/// Run `railsim ARGS` to its end; panics if it runs longer than `deadline`.
+pub fn run_to_end(args: &[&str], deadline: Duration) -> Output {
+    spawn(args).wait(deadline).0
 }
 
 /// A path as `&str`.
@@ -51,4 +67,14 @@ pub fn s(p: &Path) -> &str {
 /// The repository's `configs/` folder.
 pub fn configs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs")
+}
+
+/// The columns of a `coupling.csv` that do not hold wall times (the first nine).
+pub fn deterministic_log(p: &Path) -> String {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').take(9).collect::<Vec<_>>().join(","))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
