@@ -249,4 +249,16 @@ fn both_patches_of_a_wheel_send_the_same_cross_section_motion() {
         "relative rail roll × patch distance only {droll:e} m"
     );
     assert!(a.norm() > 1e-6, "the rail hardly moved: {a:?}");
+    // the old reference's error, θ0 × Δe with θ0 the t0 static roll (absolute − relative):
+    let abs = side
+        .solver()
+        .rail_kinematics(&later[1].point)
+        .unwrap()
+        .rotation;
+    let th0 = nalgebra::Vector3::from(abs) - nalgebra::Vector3::from(kin[1].rotation);
+    let old_err = th0.norm() * 0.0344;
+    assert!(
+        old_err > 1e-7,
+        "t0 rail roll × patch distance only {old_err:e} m"
+    );
 }

@@ -33,6 +33,8 @@ import math
 import os
 import sys
 
+import numpy as np
+
 LAYOUT = [("straight", 130.0, 0.0, 0.0), ("clothoid", 120.0, 0.0, -0.0023),
           ("circular", 600.0, -0.0023, -0.0023), ("clothoid", 120.0, -0.0023, 0.0),
           ("straight", 130.0, 0.0, 0.0)]
@@ -145,7 +147,6 @@ def main():
                     peak = max(us, key=abs)
                     res[f"{name}.{rn}.{comp}_peak_m"] = peak
                     if name != "case1":
-                        import numpy as np
                         tr, ur = ref[rail]
                         rpk = abs(max((ui for ti, ui in zip(tr, ur) if lo <= ti <= hi), key=abs))
                         # this case, shifted by -shift, on Case 1's time grid
