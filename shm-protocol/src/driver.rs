@@ -15,7 +15,9 @@
 //! The relaxation factor is constant (`ω_k = ω_0`) or Aitken's dynamic one (Irons & Tuck;
 //! Küttler & Wall 2008): `ω_k = −ω_{k−1} · r_{k−1}ᵀ(r_k − r_{k−1}) / |r_k − r_{k−1}|²`, on the
 //! vector of displacements, rotations and `Δt`-scaled velocities (so that all entries are
-//! lengths or angles of one scale), clamped to `[−2, 2]`.
+//! lengths or angles of one scale) per wheel and rail, which keeps its size when contact
+//! patches appear or vanish (`slot_residuals`), clamped to `[−2, 2]`. The guess at a patch
+//! that appeared is the guess the vehicle actually used there (`guess_at_loads`).
 //!
 //! The explicit mode does one pass per window (`k = 0` only), with the predictor's guess.
 //!
@@ -30,7 +32,7 @@
 //! `zero`, `constant` (`x_n`) or `linear` (`2x_n − x_{n−1}`, second-order extrapolation).
 
 use crate::error::ProtocolError;
-use crate::msg::{hex, InitInfo, Role, MAX_CONTACT_POINTS};
+use crate::msg::{hex, InitInfo, Role, MAX_CONTACT_POINTS, MAX_WHEELS};
 use crate::record::RecordingWriter;
 use crate::sides::{TrackSide, VehicleSide, WindowCtx};
 use coupling::{ContactLoad, RailKinematics};
@@ -379,10 +381,6 @@ pub fn check_handshake(
     Ok(())
 }
 
-fn key(l: &ContactLoad) -> (u32, u32) {
-    (l.wheel, l.patch)
-}
-
 /// Where a contact point is: wheel, rail and position in the rail cross-section.
 ///
 /// Contact points are matched between windows and iterations by *position*, not by their
@@ -470,12 +468,88 @@ impl History {
     }
 }
 
-fn flatten(kin: &[RailKinematics], dt: f64, out: &mut Vec<f64>) {
+/// The guess that the vehicle used at each of the points of `loads`.
+///
+/// The vehicle was given `guess` at the previous iterate's `points`; it moves each rail
+/// cross-section rigidly by the guess of the first point of that wheel and rail (`mb_vehicle`'s
+/// `rail_reference_motion`). A load at (nearly) the same place as a previous point saw that
+/// point's guess. A load at a *new* place — a patch that appeared in a two-point contact zone —
+/// saw the guess of the nearest previous point `j` carried rigidly to the new place; to first
+/// order that is `g_j + (x_i − x_{i'})`, where `x_i`, `x_{i'}` are the track's answers at the
+/// new load and at the load `i'` that sits where `j` was. Without that correction the new
+/// load's residual is the rail cross-section's `θ × Δe` (1e-5 m for θ = 1.1 mrad over the
+/// 9 mm between a tread and a flange-root patch), not a coupling error, and relaxing towards it
+/// moved that wheel's rail by micrometres. If no load sits at `j`'s place (the old point also
+/// vanished) the plain `g_j` is used; with no previous point on that wheel, `fallback`.
+fn guess_at_loads(
+    points: &[ContactLoad],
+    guess: &[RailKinematics],
+    loads: &[ContactLoad],
+    kin: &[RailKinematics],
+    out: &mut Vec<RailKinematics>,
+    fallback: impl Fn(&Site) -> RailKinematics,
+) {
     out.clear();
-    for k in kin {
-        out.extend_from_slice(&k.displacement);
-        out.extend_from_slice(&k.rotation);
-        out.extend(k.velocity.iter().map(|v| v * dt));
+    for (i, l) in loads.iter().enumerate() {
+        let at = site(l);
+        let Some(j) = nearest(points, &at, site) else {
+            out.push(fallback(&at));
+            continue;
+        };
+        let g = guess[j];
+        let pj = site(&points[j]);
+        let owner = nearest(loads, &pj, site);
+        match owner {
+            Some(o) if o != i && site(&loads[o]).rail == at.rail => {
+                let d = |a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]| {
+                    [c[0] + a[0] - b[0], c[1] + a[1] - b[1], c[2] + a[2] - b[2]]
+                };
+                out.push(RailKinematics {
+                    displacement: d(&kin[i].displacement, &kin[o].displacement, &g.displacement),
+                    rotation: g.rotation,
+                    velocity: d(&kin[i].velocity, &kin[o].velocity, &g.velocity),
+                });
+            }
+            _ => out.push(g),
+        }
+    }
+}
+
+/// Values per slot of the Aitken vector: displacement (3), rotation (3), `Δt`·velocity (3).
+const SLOT_LEN: usize = 9;
+
+/// The residual `x − g` per wheel and rail (slot `2·wheel + rail`, `SLOT_LEN` values each:
+/// displacement, rotation and `Δt`-scaled velocity, so that all entries are lengths or angles
+/// of one scale), taken at the first load of that wheel and rail; zero for a slot without a
+/// load. The vehicle moves each rail cross-section under a wheel rigidly by one guess
+/// ([`guess_at_loads`]), so the residuals of a wheel's patches agree, and this vector keeps
+/// its size and meaning when a patch appears or vanishes. A residual per *point* changed size
+/// then: Aitken had to restart from ω_0 = 1, and on a stiff interface (gain ≈ −2.7, thesis
+/// §3.5.2 Case 3 at t = 8.085 s, where a 10 N tread patch flickered in and out at every
+/// iteration) it never got two comparable residuals again and the iteration diverged.
+/// Wheels beyond `MAX_WHEELS` (not accepted by the handshake) are left out.
+fn slot_residuals(
+    loads: &[ContactLoad],
+    guess: &[RailKinematics],
+    kin: &[RailKinematics],
+    dt: f64,
+    out: &mut Vec<f64>,
+) {
+    out.clear();
+    out.resize(SLOT_LEN * 2 * MAX_WHEELS, 0.0);
+    let mut filled = [false; 2 * MAX_WHEELS];
+    for ((l, g), x) in loads.iter().zip(guess).zip(kin) {
+        let slot = 2 * l.wheel as usize + (l.point.rail & 1) as usize;
+        if slot >= filled.len() || filled[slot] {
+            continue;
+        }
+        filled[slot] = true;
+        let r = &mut out[SLOT_LEN * slot..SLOT_LEN * (slot + 1)];
+        for c in 0..3 {
+            r[c] = x.displacement[c] - g.displacement[c];
+            r[3 + c] = x.rotation[c] - g.rotation[c];
+            r[6 + c] = (x.velocity[c] - g.velocity[c]) * dt;
+        }
     }
 }
 
@@ -625,9 +699,10 @@ fn run_inner(
     let mut loads: Vec<ContactLoad> = Vec::with_capacity(cap);
     let mut kin: Vec<RailKinematics> = Vec::with_capacity(cap);
     let mut g_for_loads: Vec<RailKinematics> = Vec::with_capacity(cap);
-    let (mut r_prev, mut r_cur, mut tmp_g, mut tmp_x) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut prev_keys: Vec<(u32, u32)> = Vec::with_capacity(cap);
+    let (mut r_prev, mut r_cur) = (
+        Vec::with_capacity(SLOT_LEN * 2 * MAX_WHEELS),
+        Vec::with_capacity(SLOT_LEN * 2 * MAX_WHEELS),
+    );
     let mut row = String::with_capacity(256);
     let loop_start = Instant::now();
     let max_it = match cfg.mode {
@@ -697,13 +772,9 @@ fn run_inner(
                 });
             }
             // The guess as seen at the points of these loads.
-            g_for_loads.clear();
-            g_for_loads.extend(loads.iter().map(|l| {
-                let at = site(l);
-                nearest(&points, &at, site)
-                    .map(|i| guess[i])
-                    .unwrap_or_else(|| history.predict(predictor, &at))
-            }));
+            guess_at_loads(&points, &guess, &loads, &kin, &mut g_for_loads, |at| {
+                history.predict(predictor, at)
+            });
             let (rd, rv) = residuals(&g_for_loads, &kin);
             st.iterations = k + 1;
             st.res_d = rd;
@@ -758,23 +829,12 @@ fn run_inner(
                     }
                 }
             }
-            // Next guess on the new point set.
-            flatten(&g_for_loads, dt, &mut tmp_g);
-            flatten(&kin, dt, &mut tmp_x);
+            // Next guess on the new point set. Aitken works on the residual per wheel and rail
+            // ([`slot_residuals`]), which keeps its size and meaning when a patch appears or
+            // vanishes between iterates.
             std::mem::swap(&mut r_prev, &mut r_cur);
-            r_cur.clear();
-            r_cur.extend(tmp_x.iter().zip(&tmp_g).map(|(x, g)| x - g));
-            let same_points = have_prev_r
-                && prev_keys.len() == loads.len()
-                && prev_keys.iter().zip(&loads).all(|(a, l)| *a == key(l));
-            if !same_points {
-                // A new point set (a patch appeared or vanished): the last ω belongs to another
-                // residual vector, and an extrapolating Aitken factor (up to ±2) applied to it
-                // drove thesis §3.5.2 Case 3 off (residual 6e-5 m after 30 iterations at the
-                // window where a 0.3 kN tread patch flickered). Restart from the relaxation.
-                omega = cfg.relaxation;
-            }
-            if cfg.acceleration == Acceleration::Aitken && same_points {
+            slot_residuals(&loads, &g_for_loads, &kin, dt, &mut r_cur);
+            if cfg.acceleration == Acceleration::Aitken && have_prev_r {
                 let mut num = 0.0;
                 let mut den = 0.0;
                 for (a, b) in r_prev.iter().zip(&r_cur) {
@@ -787,8 +847,6 @@ fn run_inner(
                 }
             }
             have_prev_r = true;
-            prev_keys.clear();
-            prev_keys.extend(loads.iter().map(key));
             // g_{k+1} = g_k + ω r_k on the points of the loads.
             points.clear();
             points.extend_from_slice(&loads);
@@ -912,5 +970,62 @@ mod tests {
             h.predict(Predictor::Constant, &site(&load(7, 0, 0.0))),
             RailKinematics::default()
         );
+    }
+
+    /// A tread patch appears next to a wheel's flange-root patch (thesis §3.5.2 Case 3). The
+    /// rail cross-section is rigid: the track's answer at a point at offset `e` is
+    /// `u + θ × e`. The vehicle used one guess per wheel and rail, carried rigidly; the
+    /// residual at the new patch must then equal the residual at the old one (to rounding),
+    /// not the cross-section's `θ × Δe`.
+    #[test]
+    fn a_new_patch_is_compared_with_the_guess_carried_to_it() {
+        let th = [1.1e-3, 0.0, 0.0];
+        // In this test the rail frame is the global one: lateral = y, vertical = z.
+        let at = |u: [f64; 3], off: [f64; 2]| RailKinematics {
+            displacement: [
+                u[0] + th[1] * off[1] - th[2] * off[0],
+                u[1] + th[2] * 0.0 - th[0] * off[1],
+                u[2] + th[0] * off[0] - th[1] * 0.0,
+            ],
+            rotation: th,
+            velocity: [0.0; 3],
+        };
+        let flange = load(0, 0, -0.0237);
+        let tread = load(0, 0, -0.0148);
+        let mut flange1 = flange;
+        flange1.patch = 1;
+        let u_guess = [0.0, 4.5e-5, 4.8e-5];
+        let u_true = [0.0, 4.6e-5, 4.7e-5];
+        let points = [flange];
+        let guess = [at(u_guess, flange.point.offset)];
+        let loads = [tread, flange1];
+        let kin = [
+            at(u_true, tread.point.offset),
+            at(u_true, flange1.point.offset),
+        ];
+        let mut g = Vec::new();
+        guess_at_loads(&points, &guess, &loads, &kin, &mut g, |_| {
+            RailKinematics::default()
+        });
+        let r = |i: usize, c: usize| kin[i].displacement[c] - g[i].displacement[c];
+        for c in 0..3 {
+            // |u| ~ 5e-5 m: a few roundings of that size, ~1e-20 m
+            assert!((r(0, c) - r(1, c)).abs() < 1e-18, "component {c}");
+            assert!((r(1, c) - (u_true[c] - u_guess[c])).abs() < 1e-18);
+        }
+        // The plain nearest-point guess would leave θ × Δe = 1.1e-3 × 8.9 mm ≈ 9.8e-6 m in
+        // the tread patch's vertical residual.
+        let plain = kin[0].displacement[2] - guess[0].displacement[2];
+        assert!((plain - (u_true[2] - u_guess[2])).abs() > 9e-6);
+
+        // The Aitken vector has one slot per wheel and rail, whatever the patches.
+        let mut a = Vec::new();
+        let mut b = Vec::new();
+        slot_residuals(&loads, &g, &kin, 5e-4, &mut a);
+        slot_residuals(&[flange1], &g[1..], &kin[1..], 5e-4, &mut b);
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() < 1e-18);
+        }
     }
 }

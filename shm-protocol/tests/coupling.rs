@@ -2,10 +2,12 @@
 //! transports). The dummies form a linear two-mass system per wheel whose monolithic solution is
 //! computed independently here (RK4 with a step 1000× finer than any window).
 
+use coupling::{ContactLoad, RailKinematics};
 use shm_protocol::driver::{Acceleration, CouplingMode, Policy, Predictor};
 use shm_protocol::dummy::{
     DummyTrack, DummyTrackParams, DummyVehicle, DummyVehicleParams, Replayer,
 };
+use shm_protocol::msg::{AbortCode, InitInfo};
 use shm_protocol::sides::{serve_track, serve_vehicle, Deadlines, ServeOptions};
 use shm_protocol::*;
 
@@ -431,4 +433,96 @@ fn replaying_a_recording_reproduces_the_fe_outputs_bit_for_bit() {
     let e = run_coupled(&rc, &mut t, &mut r, &DriverOutputs::default(), &mut nop).unwrap_err();
     assert!(matches!(e, ProtocolError::ModelHashMismatch { .. }), "{e}");
     assert!(e.to_string().contains("recording"));
+}
+
+/// A vehicle whose wheel 0 shows a second, load-free contact patch 9 mm across the rail head at
+/// every odd iteration: the flicker of a tiny tread patch in a two-point contact zone.
+struct FlickeringPatch(DummyVehicle);
+
+impl VehicleSide for FlickeringPatch {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+    fn announce(&mut self) -> Result<(Role, InitInfo), ProtocolError> {
+        self.0.announce()
+    }
+    fn accept(&mut self, run: &InitInfo) -> Result<(), ProtocolError> {
+        self.0.accept(run)
+    }
+    fn advance(
+        &mut self,
+        ctx: &WindowCtx,
+        points: &[ContactLoad],
+        rails: &[RailKinematics],
+        out: &mut Vec<ContactLoad>,
+    ) -> Result<f64, ProtocolError> {
+        let t = self.0.advance(ctx, points, rails, out)?;
+        if ctx.iteration % 2 == 1 {
+            let mut ghost = out[0];
+            ghost.patch = 1;
+            ghost.point.offset[0] += 0.009;
+            ghost.force = [0.0; 3];
+            out.push(ghost);
+        }
+        Ok(t)
+    }
+    fn converged(&mut self, window: u64) -> Result<(), ProtocolError> {
+        self.0.converged(window)
+    }
+    fn finish(&mut self) -> Result<(), ProtocolError> {
+        self.0.finish()
+    }
+    fn abort(&mut self, code: AbortCode, reason: &str) {
+        self.0.abort(code, reason)
+    }
+}
+
+/// Regression (thesis §3.5.2 Case 3 diverged at t = 8.085 s): on an interface so stiff that
+/// plain iteration diverges (k_c/K̂ ≈ 3, so ω = 1 multiplies the error by ≈ −3 per iterate), a
+/// patch that appears and vanishes at every iteration must not stop Aitken. Aitken used to
+/// restart from ω_0 = 1 at every change of the point set and then never had two residuals of
+/// the same points again. The ghost patch carries no load, so the converged answer is the
+/// flicker-free one.
+#[test]
+fn a_flickering_patch_does_not_stop_aitken_on_a_stiff_interface() {
+    let tp = DummyTrackParams::default();
+    let vp = DummyVehicleParams {
+        contact_stiffness: 2.5e11,
+        ..DummyVehicleParams::default()
+    };
+    let mut cfg = tight(1e-4, 40);
+    cfg.tolerance.displacement = 1e-12;
+    cfg.tolerance.velocity = 1e-8;
+    cfg.max_iterations = 60;
+    cfg.policy = Policy::Strict;
+    // The interface really is that stiff: plain iteration (ω = 1, no Aitken) fails.
+    let mut plain = cfg.clone();
+    plain.acceleration = Acceleration::None;
+    assert!(run_direct(&plain, &tp, &vp, &DriverOutputs::default(), None).is_err());
+
+    let steady = run_direct(&cfg, &tp, &vp, &DriverOutputs::default(), None).unwrap();
+    let mut t = DummyTrack::new(tp.clone(), cfg.time_step, cfg.windows, None);
+    let mut v = FlickeringPatch(DummyVehicle::new(
+        vp.clone(),
+        cfg.time_step,
+        cfg.windows,
+        None,
+    ));
+    let report = run_coupled(&cfg, &mut t, &mut v, &DriverOutputs::default(), &mut nop)
+        .expect("Aitken must converge through the flicker");
+    // Both runs stop iterating at residuals ≤ 1e-12 m; with a contraction of Aitken's
+    // iteration of ~0.5 per iterate the distance to the fixed point is ≤ ~2× that, and the
+    // errors of 40 windows add at most linearly: 40 × 2 × 2 × 1e-12 ≈ 2e-10 m.
+    let d = (t.rail(0)[0] - steady.rail_z).abs();
+    assert!(
+        d < 2e-10,
+        "flicker changed the rail displacement by {d:e} m"
+    );
+    // And the flicker costs at most a few extra iterations per window.
+    assert!(
+        report.iterations <= steady.report.iterations + 3 * cfg.windows,
+        "flicker {} vs steady {} iterations",
+        report.iterations,
+        steady.report.iterations
+    );
 }
