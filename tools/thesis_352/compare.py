@@ -8,7 +8,8 @@ write at the four thesis locations, and writes:
 * `fig_vertical_<loc>.png`, `fig_lateral_<loc>.png`: rail displacement vs time at each location
   for every case, both rails, plus the differences of Cases 2 and 3 against Case 1 in percent of
   the larger of the two peaks (the thesis' panels (b)), over the thesis' sampling intervals;
-* `results.md` and `results.json`: peaks per case, rail and location, and the differences.
+* `results.md` and `results.json`: peaks per case, rail and location, and the differences
+  (Cases 2, 3 against Case 1, and Case 3 against Case 2: the track's feedback on the vehicle).
 
 Time alignment: the moving loads of Case 1 run at exactly 20 m/s; the multibody vehicle of
 Cases 2-3 holds its wheelsets' spin at V/r0 (mb-vehicle: the forward speed is not a prescribed
@@ -162,6 +163,27 @@ def main():
                             td, dd = zip(*diff)
                             ax[1].plot(td, dd, styles[name], label=f"{name} − case1, {rn}")
                             res[f"{name}.{rn}.{comp}_max_diff_pct_of_larger_peak"] = float(max(dd, key=abs))
+            # Case 3 against Case 2: the same vehicle, with and without the track's feedback
+            # on the vehicle (two-way vs one-way coupling), aligned on their own passages.
+            if res.get("case2.reached") and res.get("case3.reached"):
+                c2, c3 = cases["case2"][1], cases["case3"][1]
+                d23 = passage_time(c3, s) - passage_time(c2, s)
+                res["case3_vs_case2.shift_s"] = d23
+                for rail in (0, 1):
+                    rn = "left" if rail == 0 else "right"
+                    t2, z2, y2 = series(c2, rail, s)
+                    t3, z3, y3 = series(c3, rail, s)
+                    u2 = np.array(z2 if idx == 1 else y2)
+                    u3 = np.array(z3 if idx == 1 else y3)
+                    t2a = np.array(t2)
+                    m = (t2a >= lo) & (t2a <= hi)
+                    tt = t2a[m]
+                    a3 = np.interp(tt + d23, np.array(t3), u3)
+                    den = max(float(np.max(np.abs(u2[m]))), float(np.max(np.abs(a3))))
+                    dd = 100.0 * (a3 - u2[m]) / den
+                    res[f"case3_vs_case2.{rn}.{comp}_max_abs_diff_m"] = float(np.max(np.abs(a3 - u2[m])))
+                    res[f"case3_vs_case2.{rn}.{comp}_max_diff_pct_of_larger_peak"] = float(dd[np.argmax(np.abs(dd))])
+                    ax[1].plot(tt, dd, "-.", label=f"case3 − case2, {rn}")
             ax[0].set_xlabel("time [s]")
             ax[0].set_ylabel(f"{comp} rail displacement [mm]")
             ax[0].set_title(f"{loc} (s = {s:g} m)")
@@ -187,6 +209,20 @@ def main():
                     vals = [r.get(f"{c}.{rn}.{comp}_peak_m") for c in cases]
                     cells = ["—" if v is None else f"{v * 1e3:.3f} mm" for v in vals]
                     f.write(f"| {loc} | {s:g} | {rn} {comp} peak | " + " | ".join(cells) + " |\n")
+        if any("case3_vs_case2.shift_s" in results[loc] for loc, _ in LOCATIONS):
+            f.write("\nCase 3 − Case 2 (time-aligned on their own passages): largest difference, in mm and in %"
+                    " of the larger peak of the two\n\n")
+            f.write("| location | s [m] | quantity | max abs diff | % of peak | shift [s] |\n|---|---|---|---|---|---|\n")
+            for loc, s in LOCATIONS:
+                r = results[loc]
+                if "case3_vs_case2.shift_s" not in r:
+                    continue
+                for comp in ("vertical", "lateral"):
+                    for rn in ("left", "right"):
+                        d = r[f"case3_vs_case2.{rn}.{comp}_max_abs_diff_m"]
+                        pc = r[f"case3_vs_case2.{rn}.{comp}_max_diff_pct_of_larger_peak"]
+                        f.write(f"| {loc} | {s:g} | {rn} {comp} | {d * 1e3:.4f} mm | {pc:.2f} % |"
+                                f" {r['case3_vs_case2.shift_s']:.4f} |\n")
     print(json.dumps(results, indent=1, sort_keys=True))
 
 
