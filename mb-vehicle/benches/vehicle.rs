@@ -2,16 +2,19 @@
 //! 1. the cost of one wheelset contact evaluation (wheel-rail, S1002/UIC60, 2 wheels);
 //! 2. Manchester benchmark vehicle 1, 8 wheels, straight track with ORE B176 low
 //!    irregularities (3–25 m), 40 m/s, 10 s simulated: wall time ÷ simulated time
-//!    (target ≤ 0.1 on one core).
+//!    (target ≤ 0.1 on one core);
+//! 3. the same run with every contact evaluation timed: the contact's share of it.
 //!
 //! Plain `main` (harness = false): each measurement is one long run, not a statistic over many
 //! short ones.
 
-use coupling::RigidRails;
-use mb_vehicle::contact::{ContactModel, ContactState, WheelsetContactOut};
+use coupling::{RailDeformation, RigidRails};
+use mb_vehicle::contact::{ContactModel, ContactState, SectionHint, WheelsetContactOut};
 use mb_vehicle::wheel_rail_adapter::WheelRailContact;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::Arc;
 use std::time::Instant;
 use track_geometry::TrackGeometry;
 use wheel_rail::ContactModelConfig;
@@ -85,5 +88,103 @@ fn main() {
         .iter()
         .fold(0.0f64, |m, v| m.max(v.abs()));
     println!("max |Y/Q| wheel1L {ymax:.3}");
-    let _ = Vector3::<f64>::zeros();
+
+    // 3. The same run again with every contact evaluation timed: the contact's share of the
+    // run (the section searches on the irregular rails make it dearer than item 1 on a
+    // perfect straight track). The clock reads add ~2 × 25 ns per wheelset evaluation.
+    let (ns, calls) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicU64::new(0)));
+    let timed = Box::new(TimedContact {
+        inner: WheelRailContact::new(&loaded.case.contact, &loaded.base).unwrap(),
+        ns: ns.clone(),
+        calls: calls.clone(),
+    });
+    let mut sim = mb_vehicle::VehicleSim::with_contact_model(
+        &loaded.vehicle,
+        timed,
+        loaded.track.clone(),
+        loaded.case.vehicle.speed_m_s,
+        loaded.case.vehicle.start_s_m,
+        opts,
+    )
+    .unwrap();
+    let (ns0, calls0) = (ns.load(Relaxed), calls.load(Relaxed));
+    let t0 = Instant::now();
+    sim.advance_to(t_end, &RigidRails).unwrap();
+    let wall = t0.elapsed().as_secs_f64();
+    let (ns1, calls1) = (ns.load(Relaxed), calls.load(Relaxed));
+    let contact_s = (ns1 - ns0) as f64 * 1e-9;
+    let calls = calls1 - calls0;
+    println!(
+        "breakdown run: wall {wall:.2} s; contact {contact_s:.2} s ({:.0} %) in {calls} wheelset \
+         evaluations, {:.2} µs each; the rest {:.1} µs per right-hand side",
+        100.0 * contact_s / wall,
+        contact_s / calls as f64 * 1e6,
+        (wall - contact_s) / (calls as f64 / 4.0) * 1e6
+    );
+}
+
+/// The wheel-rail contact with a clock around every evaluation (breakdown run only).
+#[derive(Debug)]
+struct TimedContact {
+    inner: WheelRailContact,
+    ns: Arc<AtomicU64>,
+    calls: Arc<AtomicU64>,
+}
+
+impl ContactModel for TimedContact {
+    fn evaluate(
+        &self,
+        track: &TrackGeometry,
+        rails: &dyn RailDeformation,
+        wheelset: u32,
+        s_hint: f64,
+        st: &ContactState,
+        t: f64,
+        out: &mut WheelsetContactOut,
+    ) -> Result<(), String> {
+        let t0 = Instant::now();
+        let r = self
+            .inner
+            .evaluate(track, rails, wheelset, s_hint, st, t, out);
+        self.add(t0);
+        r
+    }
+
+    fn evaluate_hinted(
+        &self,
+        track: &TrackGeometry,
+        rails: &dyn RailDeformation,
+        wheelset: u32,
+        s_hint: f64,
+        hints: &mut [SectionHint; 2],
+        st: &ContactState,
+        t: f64,
+        out: &mut WheelsetContactOut,
+    ) -> Result<(), String> {
+        let t0 = Instant::now();
+        let r = self
+            .inner
+            .evaluate_hinted(track, rails, wheelset, s_hint, hints, st, t, out);
+        self.add(t0);
+        r
+    }
+
+    fn nominal_rolling_radius(&self) -> f64 {
+        self.inner.nominal_rolling_radius()
+    }
+
+    fn nominal_half_distance(&self) -> f64 {
+        self.inner.nominal_half_distance()
+    }
+
+    fn finds_sections(&self) -> bool {
+        self.inner.finds_sections()
+    }
+}
+
+impl TimedContact {
+    fn add(&self, t0: Instant) {
+        self.ns.fetch_add(t0.elapsed().as_nanos() as u64, Relaxed);
+        self.calls.fetch_add(1, Relaxed);
+    }
 }

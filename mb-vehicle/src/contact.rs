@@ -90,6 +90,62 @@ pub trait ContactModel: std::fmt::Debug + Send {
     fn finds_sections(&self) -> bool {
         false
     }
+
+    /// As [`Self::evaluate`], with a per-rail memory of the previous evaluation's rail
+    /// sections (`hints[rail]`, updated in place) that a model which searches the sections
+    /// itself may use as a better starting point than the wheelset's `s_hint`. The result must
+    /// not depend on the hints beyond the model's section-search tolerance. Default: ignores
+    /// the hints and calls [`Self::evaluate`].
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate_hinted(
+        &self,
+        track: &TrackGeometry,
+        rails: &dyn RailDeformation,
+        wheelset: u32,
+        s_hint: f64,
+        hints: &mut [SectionHint; 2],
+        state: &ContactState,
+        t: f64,
+        out: &mut WheelsetContactOut,
+    ) -> Result<(), String> {
+        let _ = hints;
+        self.evaluate(track, rails, wheelset, s_hint, state, t, out)
+    }
+}
+
+/// The rail section a wheel's section search found at the previous evaluation: the section's
+/// arc length `s` [m], the searched point `p` (global) [m] and the rail's unit tangent `t`
+/// there. For a point moved to `p′` the section is predicted, to first order, at
+/// `s + (p′ − p)·t` (the section plane moves along the rail with the point; the error is of
+/// second order, `|p − P|·κ·|Δs|` for a rail of curvature κ).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SectionHint {
+    /// Arc length of the section found [m]; NaN (the default) when there is none yet.
+    pub s: f64,
+    /// The point whose section it is (global) [m].
+    pub p: Vector3<f64>,
+    /// Unit tangent of the rail at the section (global).
+    pub t: Vector3<f64>,
+}
+
+impl SectionHint {
+    /// No section known yet.
+    pub const NONE: SectionHint = SectionHint {
+        s: f64::NAN,
+        p: Vector3::new(0.0, 0.0, 0.0),
+        t: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    /// The predicted section arc length for the point `p` [m], or `fallback` when no section
+    /// is known or the prediction is not finite.
+    pub fn predict(&self, p: &Vector3<f64>, fallback: f64) -> f64 {
+        let s = self.s + (p - self.p).dot(&self.t);
+        if s.is_finite() {
+            s
+        } else {
+            fallback
+        }
+    }
 }
 
 /// Parameters of the conical reference contact.

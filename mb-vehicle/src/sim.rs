@@ -12,7 +12,7 @@
 //! the stiff spin–creep mode (time constant `I_yy V/(2 f11 r0²)` ≈ 30 µs at 40 m/s) that would
 //! otherwise bound an explicit integrator's step.
 
-use crate::contact::{ContactModel, ContactState, PatchOut, WheelsetContactOut};
+use crate::contact::{ContactModel, ContactState, PatchOut, SectionHint, WheelsetContactOut};
 use crate::error::VehicleError;
 use crate::system::{MultibodySystem, BODY_STATE};
 use coupling::{ContactLoad, RailDeformation};
@@ -322,6 +322,7 @@ pub struct VehicleCheckpoint {
     loads: Vec<ContactLoad>,
     s_hint: Vec<f64>,
     r_hint: Vec<Vector3<f64>>,
+    rail_hints: Vec<[SectionHint; 2]>,
     last_monitor_t: f64,
     output_evals: u64,
 }
@@ -336,7 +337,15 @@ pub(crate) struct Core {
     pub(crate) s_hint: Vec<f64>,
     /// Wheelset centres at the evaluation that gave `s_hint` [m] (for the next hint).
     pub(crate) r_hint: Vec<Vector3<f64>>,
+    /// Each wheel's rail section at the previous evaluation (`[wheelset][rail]`), the contact
+    /// model's starting points for its section search (checkpointed with the hints above).
+    rail_hints: Vec<[SectionHint; 2]>,
     pub(crate) contact_out: Vec<WheelsetContactOut>,
+    /// The state of the last successful evaluation, `(t, y)`, while `last_valid`: the
+    /// kinematics, wrenches and contact results cached in `mb` and `contact_out` belong to it.
+    last_t: f64,
+    last_y: Vec<f64>,
+    last_valid: bool,
 }
 
 impl Core {
@@ -347,6 +356,7 @@ impl Core {
         dydt: &mut [f64],
         rails: &dyn RailDeformation,
     ) -> Result<(), VehicleError> {
+        self.last_valid = false;
         self.mb.update_kinematics(y);
         self.mb.clear_forces();
         self.mb.apply_force_elements();
@@ -383,11 +393,12 @@ impl Core {
                 omega: kin.omega_total(),
             };
             self.contact
-                .evaluate(
+                .evaluate_hinted(
                     &self.track,
                     rails,
                     k as u32,
                     s,
+                    &mut self.rail_hints[k],
                     &st,
                     t,
                     &mut self.contact_out[k],
@@ -408,7 +419,23 @@ impl Core {
             }
             self.mb.apply_wrench(b, out.force, out.moment);
         }
-        self.mb.solve(t, y, dydt)
+        self.mb.solve(t, y, dydt)?;
+        self.last_t = t;
+        self.last_y.copy_from_slice(y);
+        self.last_valid = true;
+        Ok(())
+    }
+
+    /// Whether the cached results are those of an evaluation at exactly `(t, y)` (bitwise).
+    fn evaluated_at(&self, t: f64, y: &[f64]) -> bool {
+        self.last_valid
+            && self.last_t.to_bits() == t.to_bits()
+            && self.last_y.len() == y.len()
+            && self
+                .last_y
+                .iter()
+                .zip(y)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
     }
 }
 
@@ -646,7 +673,11 @@ impl VehicleSim {
             track,
             s_hint,
             r_hint,
+            rail_hints: vec![[SectionHint::NONE; 2]; nw],
             contact_out: vec![WheelsetContactOut::default(); nw],
+            last_t: f64::NAN,
+            last_y: vec![0.0; y.len()],
+            last_valid: false,
         };
         if opts.settle_contact {
             settle(&mut core, &mut y, nominal, 2.0 * static_wheel_load)?;
@@ -773,6 +804,7 @@ impl VehicleSim {
             loads: self.loads.clone(),
             s_hint: self.core.s_hint.clone(),
             r_hint: self.core.r_hint.clone(),
+            rail_hints: self.core.rail_hints.clone(),
             last_monitor_t: self.last_monitor_t,
             output_evals: self.output_evals,
         }
@@ -788,6 +820,7 @@ impl VehicleSim {
         c.loads.clone_from(&self.loads);
         c.s_hint.clone_from(&self.core.s_hint);
         c.r_hint.clone_from(&self.core.r_hint);
+        c.rail_hints.clone_from(&self.core.rail_hints);
         c.last_monitor_t = self.last_monitor_t;
         c.output_evals = self.output_evals;
     }
@@ -795,6 +828,7 @@ impl VehicleSim {
     /// Return to a checkpoint taken by [`VehicleSim::checkpoint`] or
     /// [`VehicleSim::checkpoint_into`]; the following integration is bit-identical to the first one.
     pub fn restore(&mut self, c: &VehicleCheckpoint) {
+        self.core.last_valid = false;
         self.adams.restore(&c.adams);
         self.next_out = c.next_out;
         self.outputs.data.truncate(c.out_len);
@@ -802,6 +836,7 @@ impl VehicleSim {
         self.loads.clone_from(&c.loads);
         self.core.s_hint.clone_from(&c.s_hint);
         self.core.r_hint.clone_from(&c.r_hint);
+        self.core.rail_hints.clone_from(&c.rail_hints);
         self.last_monitor_t = c.last_monitor_t;
         self.output_evals = c.output_evals;
     }
@@ -822,6 +857,19 @@ impl VehicleSim {
                 "t_end",
                 format!("expected a finite time ≥ {}, got {t_end}", self.time()),
             ));
+        }
+        // Only evaluations made inside this call are reused by `evaluate_now`: what a call
+        // computes then depends on its own integration alone, so a window repeated after
+        // `restore` is bit-identical to the first pass.
+        self.core.last_valid = false;
+        // Room for every output row of this call up front (no reallocation inside the loop).
+        if self.opts.output_interval > 0.0 {
+            let rows = ((t_end - self.time()) / self.opts.output_interval).ceil() + 1.0;
+            if rows.is_finite() && rows < 1e8 {
+                self.outputs
+                    .data
+                    .reserve(rows as usize * self.outputs.names.len());
+            }
         }
         loop {
             let dt = self.opts.output_interval;
@@ -861,10 +909,19 @@ impl VehicleSim {
     }
 
     /// Evaluate the right-hand side at the current state (for outputs and loads).
+    ///
+    /// When the integrator has just landed on `t`, its last evaluation (the final E of the PECE
+    /// step) was at exactly this `(t, y)`, with the same rails: its cached kinematics, contact
+    /// results and derivative `f(t, y)` are reused instead of evaluating again (2001 of
+    /// 57 167 evaluations in the benchmark run).
     fn evaluate_now(&mut self, rails: &dyn RailDeformation, t: f64) -> Result<(), VehicleError> {
         let y = self.adams.y();
-        self.core.eval(t, y, &mut self.scratch, rails)?;
-        self.output_evals += 1;
+        if self.adams.stats().steps > 0 && self.core.evaluated_at(t, y) {
+            self.scratch.copy_from_slice(self.adams.yp());
+        } else {
+            self.core.eval(t, y, &mut self.scratch, rails)?;
+            self.output_evals += 1;
+        }
         self.loads.clear();
         for out in &self.core.contact_out {
             for p in &out.patches[..out.count] {
@@ -1255,4 +1312,78 @@ fn settle(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::{ConicalContact, ConicalContactConfig};
+    use coupling::RigidRails;
+
+    fn sim() -> VehicleSim {
+        let vehicle = crate::config::VehicleConfig::from_file(
+            &std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("../configs/vehicles/manchester-benchmark-vehicle1.toml"),
+        )
+        .expect("vehicle");
+        let contact = Box::new(ConicalContact {
+            cfg: ConicalContactConfig {
+                conicity: 0.1,
+                nominal_rolling_radius: 0.46,
+                half_distance: 0.75,
+                hertz_constant: 8e10,
+                damping: 0.0,
+                f11: 1.0e7,
+                f22: 1.0e7,
+                reference_load: 60e3,
+                friction: 0.4,
+            },
+        });
+        let opts = SimOptions {
+            initial_lateral_offset: 2e-3,
+            ..Default::default()
+        };
+        let track = Arc::new(TrackGeometry::straight(200.0, 1.5));
+        VehicleSim::with_contact_model(&vehicle, contact, track, 20.0, 40.0, opts).expect("sim")
+    }
+
+    /// Outputs at landed times reuse the integrator's last evaluation: it must be the one at
+    /// exactly `(t, y)`, and a fresh evaluation there must give the same derivative and contact.
+    ///
+    /// Tolerance: the fresh evaluation differs only in the arc-length hint from which the
+    /// conical model projects the wheelsets on the rail (a Newton iteration converged to
+    /// round-off), so 1e-12 of each quantity's scale (plus 1e-12 absolute) is a round-off bound.
+    #[test]
+    fn output_samples_reuse_the_evaluation_at_the_landed_state() {
+        let mut s = sim();
+        s.advance_to(0.1, &RigidRails).expect("run");
+        // 20 samples after t = 0, none needing its own evaluation (only the initial one at
+        // t = 0, before the integrator has a derivative).
+        assert_eq!(s.outputs.rows(), 21);
+        assert_eq!(s.stats().output_evals, 1);
+        let t = s.time();
+        let y = s.adams.y().to_vec();
+        assert!(s.core.evaluated_at(t, &y));
+        let reused_f = s.adams.yp().to_vec();
+        let reused_out = s.core.contact_out.clone();
+        let mut f = vec![0.0; y.len()];
+        s.core.eval(t, &y, &mut f, &RigidRails).expect("eval");
+        let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-12 * scale + 1e-12;
+        let fscale = reused_f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (i, (a, b)) in reused_f.iter().zip(&f).enumerate() {
+            assert!(close(*a, *b, fscale), "dy/dt[{i}]: {a} vs {b}");
+        }
+        for (a, b) in reused_out.iter().zip(&s.core.contact_out) {
+            let sc = a.force.norm();
+            for c in 0..3 {
+                assert!(close(a.force[c], b.force[c], sc));
+                assert!(close(a.moment[c], b.moment[c], sc));
+            }
+        }
+        // A state that was not evaluated is not taken for the cached one.
+        let mut y2 = y.clone();
+        y2[0] += 1e-9;
+        assert!(!s.core.evaluated_at(t, &y2));
+        assert!(!s.core.evaluated_at(t + 1e-9, &y));
+    }
 }

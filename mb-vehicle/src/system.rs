@@ -443,8 +443,11 @@ impl MultibodySystem {
         }
     }
 
-    fn kin_of(&self, b: Option<usize>) -> BodyKin {
-        b.map(|i| self.kin[i]).unwrap_or(BodyKin::GROUND)
+    fn kin_of(&self, b: Option<usize>) -> &BodyKin {
+        match b {
+            Some(i) => &self.kin[i],
+            None => &BodyKin::GROUND,
+        }
     }
 
     /// Global position and velocity of an attachment point (body frame, no spin: attachments sit
@@ -534,10 +537,19 @@ impl MultibodySystem {
         &self,
         b: &Bushing,
     ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let frame_g = self.kin_of(b.a.body).a * b.frame;
+        self.bushing_deflection_in(b, &frame_g)
+    }
+
+    /// [`Self::bushing_deflection`] with the element frame in global axes, `A_a · frame`, given.
+    fn bushing_deflection_in(
+        &self,
+        b: &Bushing,
+        frame_g: &Matrix3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>, Vector3<f64>) {
         let (pa, va) = self.point(&b.a);
         let (pb, vb) = self.point(&b.b);
-        let ka = self.kin_of(b.a.body);
-        let to_elem = (ka.a * b.frame).transpose();
+        let to_elem = frame_g.transpose();
         let d = to_elem * (pb - pa) - b.offset;
         let dd = to_elem * (vb - va);
         (d, dd, pa, pb)
@@ -548,9 +560,9 @@ impl MultibodySystem {
         &self,
         b: &Bushing,
     ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>, Vector3<f64>) {
-        let (d, dd, pa, pb) = self.bushing_deflection(b);
         let ka = self.kin_of(b.a.body);
         let frame_g = ka.a * b.frame;
+        let (d, dd, pa, pb) = self.bushing_deflection_in(b, &frame_g);
         let mut fe = b.preload;
         for k in 0..3 {
             fe[k] -= b.stiffness[k].eval(d[k]) + b.damping[k].eval(dd[k]);

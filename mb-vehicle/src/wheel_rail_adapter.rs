@@ -1,10 +1,13 @@
 //! The `wheel-rail` crate's online contact as the vehicle's [`ContactModel`].
 
-use crate::contact::{ContactModel, ContactState, PatchOut, WheelsetContactOut};
+use crate::contact::{ContactModel, ContactState, PatchOut, SectionHint, WheelsetContactOut};
 use crate::error::VehicleError;
 use coupling::RailDeformation;
+use nalgebra::Vector3;
+use std::cell::Cell;
 use std::path::Path;
 use track_geometry::TrackGeometry;
+use wheel_rail::model::{RailGeometry, RailSection};
 use wheel_rail::{ContactModelConfig, WheelsetContactModel, WheelsetState};
 
 /// [`WheelsetContactModel`] (S1002/UIC60 or file profiles, Hertz + Lankarani–Nikravesh,
@@ -27,10 +30,42 @@ impl WheelRailContact {
     }
 }
 
-impl ContactModel for WheelRailContact {
-    fn evaluate(
+/// The track seen through the previous evaluation's rail sections: each wheel's section search
+/// (`section_near`, secant iteration to `|g| ≤ 1e-9 m` in the `wheel-rail` crate) starts from
+/// the section predicted from that wheel's own previous section ([`SectionHint::predict`])
+/// instead of the wheelset's mean arc length. The two rails' sections of a wheelset differ by
+/// up to ~1 mm (yaw × e0, and the vertical irregularities' slope × the wheel radius), which
+/// costs the search two extra rail-frame evaluations per wheel; from the prediction (off by
+/// ~1e-9–1e-5 m) it needs one or two. The section found is the same to the search tolerance.
+struct HintedTrack<'a> {
+    track: &'a TrackGeometry,
+    hints: [Cell<SectionHint>; 2],
+}
+
+impl RailGeometry for HintedTrack<'_> {
+    fn rail_spacing(&self) -> f64 {
+        RailGeometry::rail_spacing(self.track)
+    }
+
+    fn section_near(&self, rail: u32, p: &Vector3<f64>, s_hint: f64) -> RailSection {
+        let Some(cell) = self.hints.get(rail as usize) else {
+            return self.track.section_near(rail, p, s_hint);
+        };
+        let hint = cell.get().predict(p, s_hint);
+        let sec = self.track.section_near(rail, p, hint);
+        cell.set(SectionHint {
+            s: sec.s,
+            p: *p,
+            t: sec.t,
+        });
+        sec
+    }
+}
+
+impl WheelRailContact {
+    fn run<G: RailGeometry + ?Sized>(
         &self,
-        track: &TrackGeometry,
+        track: &G,
         rails: &dyn RailDeformation,
         wheelset: u32,
         s_hint: f64,
@@ -66,6 +101,41 @@ impl ContactModel for WheelRailContact {
         }
         Ok(())
     }
+}
+
+impl ContactModel for WheelRailContact {
+    fn evaluate(
+        &self,
+        track: &TrackGeometry,
+        rails: &dyn RailDeformation,
+        wheelset: u32,
+        s_hint: f64,
+        st: &ContactState,
+        t: f64,
+        out: &mut WheelsetContactOut,
+    ) -> Result<(), String> {
+        self.run(track, rails, wheelset, s_hint, st, t, out)
+    }
+
+    fn evaluate_hinted(
+        &self,
+        track: &TrackGeometry,
+        rails: &dyn RailDeformation,
+        wheelset: u32,
+        s_hint: f64,
+        hints: &mut [SectionHint; 2],
+        st: &ContactState,
+        t: f64,
+        out: &mut WheelsetContactOut,
+    ) -> Result<(), String> {
+        let ht = HintedTrack {
+            track,
+            hints: [Cell::new(hints[0]), Cell::new(hints[1])],
+        };
+        let r = self.run(&ht, rails, wheelset, s_hint, st, t, out);
+        *hints = [ht.hints[0].get(), ht.hints[1].get()];
+        r
+    }
 
     fn nominal_rolling_radius(&self) -> f64 {
         self.model.params.nominal_radius
@@ -78,5 +148,113 @@ impl ContactModel for WheelRailContact {
     /// Each wheel's rail section is found by projection from the hint (Newton to 1e-12 m).
     fn finds_sections(&self) -> bool {
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use coupling::RigidRails;
+    use nalgebra::Matrix3;
+    use std::path::PathBuf;
+    use track_geometry::{Interpolation, Irregularities};
+
+    /// A straight track with smooth rail irregularities: vertical 2 mm at 5 m and 1.5 mm at
+    /// 7 m wavelength, lateral 1 mm at 11 m (larger slopes than the ORE B176 "low" case, so
+    /// that the two rails' sections of a wheelset differ by a fraction of a millimetre).
+    fn irregular_track() -> TrackGeometry {
+        let s: Vec<f64> = (0..=2000).map(|i| i as f64 * 0.1).collect();
+        let w = |a: f64, l: f64, ph: f64| -> Vec<f64> {
+            s.iter()
+                .map(|x| a * (2.0 * std::f64::consts::PI * x / l + ph).sin())
+                .collect()
+        };
+        let irr = Irregularities::from_rail_profiles(
+            s.clone(),
+            w(2e-3, 5.0, 0.0),
+            w(1e-3, 11.0, 0.3),
+            w(1.5e-3, 7.0, 1.0),
+            w(1e-3, 11.0, 0.5),
+            Interpolation::Cubic,
+        )
+        .expect("irregularities");
+        TrackGeometry::straight(200.0, 1.5).with_irregularities(irr)
+    }
+
+    /// The hinted evaluation (each wheel's section search started from its own previous
+    /// section) gives the same contact as the plain one started from the wheelset's arc
+    /// length, along a wheelset path of 300 evaluations 1.5 cm apart (the benchmark's step at
+    /// 40 m/s) with small lateral and yaw motions.
+    ///
+    /// Tolerances: both searches stop at `|g| ≤ 1e-9 m`, so their sections differ by at most
+    /// ~2e-9 m in s; the wheel-rail crate bounds the resulting gap change by 2.5e-12 m
+    /// (`SECTION_TOL` docs), i.e. 3e-8 of a 0.08 mm Hertz approach, and `N ∝ δ^1.5` changes
+    /// by 1.5 × that. 1e-6 of the wheel load (~0.1 N of 100 kN) is ample for the force and
+    /// moment components, and 5e-9 m for the sections' arc lengths.
+    #[test]
+    fn hinted_sections_give_the_same_contact() {
+        let track = irregular_track();
+        let model = WheelRailContact::new(&ContactModelConfig::manchester(), &PathBuf::from("."))
+            .expect("model");
+        let mut hints = [SectionHint::NONE; 2];
+        let (mut a, mut b) = (WheelsetContactOut::default(), WheelsetContactOut::default());
+        let mut loaded = 0;
+        for i in 0..300 {
+            let x = 50.0 + 0.015 * i as f64;
+            let f = track.centreline_frame(x);
+            let y = 2e-3 * (0.05 * i as f64).sin();
+            let yaw = 1e-3 * (0.03 * i as f64).cos();
+            let rot = Matrix3::from_columns(&[f.t, f.n, f.b])
+                * nalgebra::Rotation3::from_euler_angles(0.0, 0.0, yaw).into_inner();
+            // Height: the mean rail height less 0.3 mm (a Hertz approach of order 0.1 mm
+            // on both wheels for these small shifts).
+            let zr = 0.5 * (track.rail_frame(0, x).position.z + track.rail_frame(1, x).position.z);
+            let mut pos = f.position + f.n * y;
+            pos.z = zr + 0.46 - 3e-4;
+            let st = ContactState {
+                position: pos,
+                rotation: rot,
+                velocity: f.t * 40.0,
+                omega: f.n * (40.0 / 0.46),
+            };
+            model
+                .evaluate(&track, &RigidRails, 0, x, &st, 0.0, &mut a)
+                .expect("plain");
+            model
+                .evaluate_hinted(&track, &RigidRails, 0, x, &mut hints, &st, 0.0, &mut b)
+                .expect("hinted");
+            let scale = a.force.norm().max(1e3);
+            if a.force.z > 1e4 {
+                loaded += 1;
+            }
+            assert!(
+                (a.force - b.force).norm() <= 1e-6 * scale,
+                "step {i}: {} vs {}",
+                a.force,
+                b.force
+            );
+            assert!((a.moment - b.moment).norm() <= 1e-6 * scale);
+            assert!((a.s - b.s).abs() <= 5e-9, "step {i}: s {} vs {}", a.s, b.s);
+            assert_eq!(a.count, b.count);
+            for side in 0..2 {
+                assert!(hints[side].s.is_finite());
+            }
+        }
+        // The pose keeps both wheels in contact (the comparison is not vacuous).
+        assert!(loaded >= 290, "only {loaded} of 300 poses loaded");
+    }
+
+    #[test]
+    fn section_hint_predicts_along_the_tangent() {
+        // Exact for a straight rail: the section of p′ is s + (p′ − p)·t.
+        let h = SectionHint {
+            s: 10.0,
+            p: Vector3::new(10.0, 0.75, 0.46),
+            t: Vector3::x(),
+        };
+        let s = h.predict(&Vector3::new(10.0123, 0.70, 0.45), 3.0);
+        assert!((s - 10.0123).abs() < 1e-12);
+        // No section yet: the fallback.
+        assert_eq!(SectionHint::NONE.predict(&Vector3::zeros(), 3.0), 3.0);
     }
 }
