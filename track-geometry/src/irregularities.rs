@@ -45,6 +45,10 @@ struct Profile {
     y: Vec<f64>,
     /// Spline second derivatives (all zero for linear interpolation).
     m: Vec<f64>,
+    /// `1/Δs` when the samples are uniform (to 1e-9 of Δs): the interval holding `s` is then
+    /// found from `(s − s_0)/Δs` and a local check instead of a binary search over the
+    /// samples (25 000 for 1 km at 4 cm). Either way it is the same interval.
+    inv_step: Option<f64>,
 }
 
 impl Profile {
@@ -70,7 +74,27 @@ impl Profile {
                 m[i] = d_prime[i] - c_prime[i] * m[i + 1];
             }
         }
-        Profile { x, y, m }
+        let inv_step = uniform_inverse_step(&x);
+        Profile { x, y, m, inv_step }
+    }
+
+    /// The index `i ≤ n − 2` with `x_i ≤ s < x_{i+1}` (for `x_0 < s < x_{n−1}`).
+    fn interval(&self, s: f64) -> usize {
+        let n = self.x.len();
+        let Some(inv) = self.inv_step else {
+            let k = self.x.partition_point(|&v| v <= s);
+            return k.saturating_sub(1).min(n - 2);
+        };
+        // The uniform guess is off by at most one interval through rounding; walk to the
+        // exact one so that the result equals the binary search's.
+        let mut i = (((s - self.x[0]) * inv) as usize).min(n - 2);
+        while i > 0 && self.x[i] > s {
+            i -= 1;
+        }
+        while i + 2 < n && self.x[i + 1] <= s {
+            i += 1;
+        }
+        i
     }
 
     /// [value, first derivative, second derivative] at s.
@@ -82,8 +106,7 @@ impl Profile {
         if s >= self.x[n - 1] {
             return [self.y[n - 1], 0.0, 0.0];
         }
-        let k = self.x.partition_point(|&v| v <= s);
-        let i = k.saturating_sub(1).min(n - 2);
+        let i = self.interval(s);
         let h = self.x[i + 1] - self.x[i];
         let a = (self.x[i + 1] - s) / h;
         let b = 1.0 - a;
@@ -95,6 +118,23 @@ impl Profile {
         let d2 = a * mi + b * mj;
         [val, d1, d2]
     }
+}
+
+/// `1/Δs` if the samples `x` are uniform to 1e-9 of their mean step, else `None`.
+fn uniform_inverse_step(x: &[f64]) -> Option<f64> {
+    let n = x.len();
+    if n < 3 {
+        return None;
+    }
+    let h = (x[n - 1] - x[0]) / (n - 1) as f64;
+    if h.is_nan() || h <= 0.0 {
+        return None;
+    }
+    let uniform = x
+        .iter()
+        .enumerate()
+        .all(|(i, &v)| (v - (x[0] + i as f64 * h)).abs() <= 1e-9 * h);
+    uniform.then_some(1.0 / h)
 }
 
 /// Per-rail irregularities: vertical and lateral profiles of rail 0 (left) and rail 1 (right)
@@ -623,5 +663,42 @@ impl IrregularityConfig {
             IrregularityConfig::Psd(p) => p.validate(),
             _ => Ok(()),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn by_search(x: &[f64], s: f64) -> usize {
+        x.partition_point(|&v| v <= s)
+            .saturating_sub(1)
+            .min(x.len() - 2)
+    }
+
+    /// The uniform-grid lookup finds the same interval as the binary search, at and between
+    /// the samples (a 0.04 m grid, whose samples `i·0.04` are not exact in binary), and a
+    /// non-uniform grid keeps the binary search.
+    #[test]
+    fn uniform_lookup_equals_the_binary_search() {
+        let x: Vec<f64> = (0..=2500).map(|i| i as f64 * 0.04).collect();
+        let y: Vec<f64> = x.iter().map(|v| (v * 0.7).sin() * 1e-3).collect();
+        let p = Profile::new(x.clone(), y.clone(), Interpolation::Cubic);
+        assert!(p.inv_step.is_some());
+        for k in 1..x.len() - 1 {
+            for s in [
+                x[k],
+                f64::from_bits(x[k].to_bits() - 1),
+                f64::from_bits(x[k].to_bits() + 1),
+                x[k] + 0.013,
+            ] {
+                assert_eq!(p.interval(s), by_search(&x, s), "s = {s:e}");
+            }
+        }
+        let mut xn = x.clone();
+        xn[7] += 0.01;
+        let q = Profile::new(xn.clone(), y, Interpolation::Linear);
+        assert!(q.inv_step.is_none());
+        assert_eq!(q.interval(0.29), by_search(&xn, 0.29));
     }
 }
