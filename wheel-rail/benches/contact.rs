@@ -12,7 +12,11 @@ fn bench(c: &mut Criterion) {
     let track = StraightTrack { rail_spacing: 1.5 };
     let tg = track_geometry::TrackGeometry::straight(1000.0, 1.5);
     let mut group = c.benchmark_group("wheelset_contact_evaluation");
-    for (name, y) in [("tread_y3mm", 3e-3), ("two_point_y5mm", 5e-3)] {
+    for (name, y) in [
+        ("centred", 0.0),
+        ("tread_y3mm", 3e-3),
+        ("two_point_y5mm", 5e-3),
+    ] {
         let rc = rigid_contact(&model, y, 2.4 * y).expect("rigid contact");
         let r = Rotation3::from_axis_angle(&Vector3::z_axis(), 2.4 * y)
             * Rotation3::from_axis_angle(&Vector3::x_axis(), rc.roll);
@@ -51,6 +55,40 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    // A conformal contact (S1002 flange root in the UIC60 1:20 gauge corner, Iberian gauge:
+    // the pose of tests/geometry.rs `contact_force_is_continuous_across_the_conformal_flange_root`),
+    // where the contact point is the valley centroid (model docs, step 6).
+    let mut cfg = ContactModelConfig::manchester();
+    cfg.wheel.nominal_radius_m = 0.445;
+    cfg.wheel.flange_back_distance_m = 1.592;
+    cfg.rail.inclination = 0.05;
+    cfg.rail.gauge_m = 1.668;
+    let iberian = cfg
+        .build(std::path::Path::new("."))
+        .expect("built-in profiles");
+    let track17 = StraightTrack { rail_spacing: 1.7 };
+    let r = Rotation3::from_axis_angle(&Vector3::z_axis(), 5.1e-3)
+        * Rotation3::from_axis_angle(&Vector3::x_axis(), 1.0e-4);
+    let state = WheelsetState {
+        position: Vector3::new(100.0, 6.95e-3, 0.444745),
+        rotation: *r.matrix(),
+        velocity: Vector3::new(40.0, 0.0, 0.0),
+        omega: r * Vector3::new(0.0, 40.0 / 0.445, 0.0),
+    };
+    group.bench_function("straight_conformal_flange_root_iberian", |b| {
+        b.iter(|| {
+            iberian
+                .evaluate(
+                    black_box(&track17),
+                    &RigidRails,
+                    0,
+                    100.0,
+                    black_box(&state),
+                    0.0,
+                )
+                .expect("evaluate")
+        })
+    });
     group.finish();
 
     // The contact search alone, one wheel: the bounded scan against the exhaustive grid scan

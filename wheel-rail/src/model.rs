@@ -39,6 +39,23 @@
 //!    second candidate (tread + flange two-point contact).
 //! 5. Slot: with two candidates the one nearer the flange is the flange patch; a single one is
 //!    a flange patch when `S < flange_zone_start` (default −26 mm, the S1002 B/C section joint).
+//! 6. Conformal valleys. Where the wheel and rail profiles are conformal (the S1002 flange root,
+//!    circle R13 of section D, in the UIC60 gauge corner R13: `B = ½(κ_w + κ_r) ≈ 0`), `g(S)` is
+//!    level within µm over a valley 3–5 mm wide along which the contact angle turns by 25–30°,
+//!    and its lowest point — hence γ, the normal, the penetration `−g cos γ` and the Hertz
+//!    curvatures — jumps across the valley under a µm change of the pose (the force by up to
+//!    ~300 kN). For every candidate with interference, the search-grid points (≈ 2 mm apart,
+//!    within 7 mm) whose gap is within `τ = min(|g|, max(25 µm, |g|/4))` of the minimum
+//!    and connected to it below that level give the angular spread σ of the rail normal over
+//!    the valley; the contact point is moved from the minimum `S_m` to
+//!    `S* = S_m + λ (S_c − S_m)` and `B` to `(1 − λ) B̃(S*) + λ B_c`, with `S_c`, `B_c` the
+//!    weighted centroid and mean curvature of the valley (weights: depth below the cut level)
+//!    and `λ` rising smoothly from 0 at σ = 2° to 1 at σ = 4°; `B̃(S*)` is the point curvature
+//!    at `S*` limited to the range between `B(S_m)` and `B_c`. The gap stays the minimum's.
+//!    All weights are continuous in the pose, so the force field is too. A Hertzian valley
+//!    (narrow, or a wide tread valley whose normal barely turns) has σ < 2° and keeps the
+//!    lowest point bit for bit; a rigorous bound of the rail slope over the reach of the
+//!    detection usually proves that without evaluating a single grid point.
 //!
 //! At the minimum the wheel and rail slopes are equal; the contact angle γ is the rail slope
 //! angle (positive when the normal leans towards the track centre, i.e. ~70° on the flange).
@@ -273,6 +290,8 @@ pub struct WheelsetContactModel {
     s_lo: f64,
     grid_n: usize,
     grid_h: f64,
+    /// Stride of the conformal-valley detection lattice in grid intervals (`DETECT_STEP`).
+    detect_stride: usize,
     /// Precomputed search data (profile-only, never changed after construction).
     search: SearchTables,
 }
@@ -455,6 +474,67 @@ struct GapEval {
 
 const MAX_MINIMA: usize = 8;
 
+/// The conformal-valley correction of one candidate (`WheelsetContactModel::conformal_blend`).
+#[derive(Clone, Copy, Debug)]
+struct Blend {
+    /// Weight `λ ∈ (0, 1]` of the valley centroid.
+    lambda: f64,
+    /// Valley centroid `S_c` [m].
+    s_c: f64,
+    /// Relative lateral curvature `B` at the minimum [1/m].
+    b_min: f64,
+    /// Weighted mean of `B` over the valley `B_c` [1/m].
+    b_c: f64,
+}
+
+/// Depth floor τ0 of the valley window of a contact [m]: grid points whose gap lies within
+/// `τ = min(|g|, max(τ0, κ|g|))` of a minimum of gap `g < 0` (and are connected to it below
+/// that level) count as level with it (`WheelsetContactModel::conformal_blend`). Constant for
+/// τ0 ≤ |g| ≤ τ0/κ = 100 µm (the contact point stays translation-exact there: lowering the
+/// rail by d changes every gap by d and nothing else); beyond, κ|g| lets a deep conformal
+/// contact spread over its valley: the S1002/UIC60 1:20 flange-root valley tilts by ≈ 1.8 µm
+/// per µm of lateral shift (tan 69° − tan 40°), so τ ≈ 56 µm at |g| = 225 µm spreads the
+/// crossing of its 4–5 mm over ≈ 130 µm of shift (tests/geometry.rs) instead of a jump.
+const VALLEY_DEPTH: f64 = 2.5e-5;
+/// Depth fraction κ of the valley window (see [`VALLEY_DEPTH`]).
+const VALLEY_DEPTH_FRACTION: f64 = 0.25;
+/// Angular spread σ of the contact normal over the valley window [rad] up to which the contact
+/// point is the exact lowest point (λ = 0): 2°. Over a Hertzian valley the normal turns by
+/// the rail curvature times the window width, e.g. 3.3 m⁻¹ (UIC60 R300) × 5 mm ≈ 1° on the
+/// S1002/UIC60 treads.
+const CONFORMAL_SPREAD_START: f64 = 0.035;
+/// Angular spread σ from which the contact point is the valley centroid (λ = 1): 4°. A level
+/// valley over which the normal turns by Δ has σ ≈ Δ/√12: 8.4° for the 29° of the
+/// S1002/UIC60 1:20 flange root.
+const CONFORMAL_SPREAD_FULL: f64 = 0.07;
+/// Spacing of the centroid lattice [m]: 0.25 mm, 15–30 points across a conformal valley (a
+/// 0.1 mm lattice costs 2.5× more and changes the largest force step of the tests by < 2 kN).
+/// The lattice is fixed in `S` (independent of the search grid), so the sums stay continuous
+/// in the pose at any spacing; the spacing only sets how finely the spline curvature (which
+/// rings over ~0.5 mm at profile joints) is averaged.
+const CENTROID_STEP: f64 = 2.5e-4;
+/// Target spacing of the detection lattice [m]: every `max(1, round(2 mm / grid step))`-th
+/// search-grid point (tabulated profile values), i.e. every second point at the default 1 mm
+/// grid: a few points across a 4–5 mm conformal valley, half the cost of every point on the
+/// wide S1002/UIC60 1:40 tread valleys (5–20 mm within 25 µm), and the same cost at any grid.
+const DETECT_STEP: f64 = 2e-3;
+/// Reach `(d0, d1)` of the detection walk from the minimum [m]: full weight up to 5 mm, none
+/// from 7 mm (a 4–5 mm conformal valley is covered from either end; the wide tread valleys are
+/// cut, and a rigorous bound of the rail slope over ±7 mm usually proves λ = 0 without a walk).
+const DETECT_REACH: (f64, f64) = (5e-3, 7e-3);
+/// Weight of the minimum itself in the valley sums, relative to a lattice point at the full
+/// depth τ (small: when the minimum jumps across a level valley the sums change by this much).
+const SEED_WEIGHT: f64 = 0.05;
+
+/// Relative lateral curvature `B = ½(κ_w + κ_r)` at a gap evaluation, before clamping (profile
+/// curvatures in the rail section, convex positive).
+#[inline]
+fn lateral_curvature(e: &GapEval) -> f64 {
+    let kr = -e.rail_curv / (1.0 + e.rail_slope * e.rail_slope).powf(1.5);
+    let kw = e.dl.signum() * (e.dl * e.ddv - e.dv * e.ddl) / (e.dl * e.dl + e.dv * e.dv).powf(1.5);
+    0.5 * (kr + kw)
+}
+
 impl WheelsetContactModel {
     /// Build a model from profiles and parameters (checks the parameter ranges).
     pub fn new(
@@ -540,6 +620,7 @@ impl WheelsetContactModel {
         let grid_n = (((s_hi - s_lo) / p.grid_step).ceil() as usize).max(4);
         let grid_h = (s_hi - s_lo) / grid_n as f64;
         let search = SearchTables::build(&wheel, &rail, s_lo, grid_h, grid_n);
+        let detect_stride = ((DETECT_STEP / grid_h).round() as usize).max(1);
         Ok(WheelsetContactModel {
             wheel,
             rail,
@@ -547,6 +628,7 @@ impl WheelsetContactModel {
             s_lo,
             grid_n,
             grid_h,
+            detect_stride,
             search,
         })
     }
@@ -656,6 +738,213 @@ impl WheelsetContactModel {
             k += 1;
         }
         m
+    }
+
+    /// Walk the part of the valley of the minimum at `s_m` (gap `g_m < 0`) that lies below
+    /// the cut level `g_m + tau`, outwards on the fixed lattice `S_k = s_lo + hl·k`,
+    /// `k = 0..=k_max` (`eval(k) = (g(S_k), payload)`), calling `visit(S_k, u_k, payload)` with
+    /// the weight `u_k = (g_m + tau − max_{[s_m, S_k]} g)/tau · taper(S_k) ∈ (0, 1]` of every
+    /// point with `u_k > 0` (the walk stops at the first point at or above the cut, and with
+    /// `reach = (d0, d1)` at the distance `d1` from `s_m`, the weights falling linearly to zero
+    /// from `d0` to `d1`). The running
+    /// maximum makes the weights beyond a barrier fall continuously to zero as the barrier
+    /// rises to the cut level; the taper `1 − f·clamp((S − s_m)/(S_o − s_m), 0, 1)` towards the
+    /// other candidate of the wheel (`partner = (S_o, f)`, `f` its load share) keeps the window
+    /// from counting the partner's valley twice, and vanishes continuously when the partner
+    /// folds away (`f → 0`).
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn valley_walk<T>(
+        &self,
+        s_m: f64,
+        g_m: f64,
+        tau: f64,
+        partner: Option<(f64, f64)>,
+        hl: f64,
+        k_max: i64,
+        reach: Option<(f64, f64)>,
+        eval: impl Fn(i64) -> (f64, T),
+        mut visit: impl FnMut(f64, f64, &T),
+    ) {
+        let level = g_m + tau;
+        let kc = (s_m - self.s_lo) / hl;
+        for (mut k, dir) in [(kc.floor() as i64 + 1, 1i64), (kc.ceil() as i64 - 1, -1)] {
+            let mut m = g_m;
+            while (0..=k_max).contains(&k) {
+                let s = self.s_lo + hl * k as f64;
+                // Distance taper: full weight up to `d0` from the minimum, none from `d1`.
+                let near = match reach {
+                    Some((d0, d1)) => {
+                        let d = (s - s_m).abs();
+                        if d >= d1 {
+                            break;
+                        }
+                        ((d1 - d) / (d1 - d0)).min(1.0)
+                    }
+                    None => 1.0,
+                };
+                let (g, payload) = eval(k);
+                m = m.max(g);
+                let depth = level - m;
+                if depth <= 0.0 {
+                    break;
+                }
+                let taper = match partner {
+                    Some((so, f)) if so != s_m => {
+                        1.0 - f * ((s - s_m) / (so - s_m)).clamp(0.0, 1.0)
+                    }
+                    _ => 1.0,
+                };
+                visit(s, depth / tau * taper * near, &payload);
+                k += dir;
+            }
+        }
+    }
+
+    /// Gap and rail slope at search-grid point `k` (the `g` and `rail_slope` of
+    /// [`Self::gap_grid`], same expressions, without the derivatives).
+    #[inline]
+    fn gap_slope_grid(&self, w: &WheelSetup, k: usize) -> (f64, f64) {
+        let s = self.s_lo + self.grid_h * k as f64;
+        let f = self.search.grid_f[k].f;
+        let l = w.l0 + w.ls * s + w.lf * f;
+        let v = w.v0 + w.vs * s + w.vf * f;
+        let rho = w.sigma;
+        let h = self.rail.eval(rho * (l - w.rail_off));
+        (v - (h.f + w.rail_dv + w.tilt * l), rho * h.d1 + w.tilt)
+    }
+
+    /// Blend `λ ∈ [0, 1]` from the lowest-point contact (`λ = 0`) to the valley centroid
+    /// (`λ = 1`) for the minimum at `s_m` (gap `g_m`), and the centroid data when `λ > 0`:
+    /// `Some(Blend)` (see the module docs, step 6); `None` when `λ = 0`.
+    ///
+    /// Detection, on every `detect_stride`-th search-grid point (spacing ≈ `DETECT_STEP`,
+    /// tabulated profile values, a few points): the weights `u_k` of [`Self::valley_walk`] with the window depth
+    /// `τ = min(|g|, max(τ0, κ|g|))`, plus the minimum itself with its weight 1, and the rail
+    /// slopes `m_k` there; the angular spread of the contact normal is estimated as
+    /// `σ = sd_u(m) / (1 + mean_u(m)²)` (`dα = dm/(1 + m²)`). `λ` is the smoothstep of `σ` from
+    /// `CONFORMAL_SPREAD_START` to `CONFORMAL_SPREAD_FULL`: zero for a Hertzian valley (narrow,
+    /// or a wide tread valley with a nearly constant normal), one where the gap is level over
+    /// a valley along which the normal turns (conformal circles, e.g. the S1002 flange root
+    /// R13 in the UIC60 gauge corner R13).
+    ///
+    /// Centroid (only when `λ > 0`), on the lattice `s_lo + k·CENTROID_STEP`: `S_c = Σ u S
+    /// / Σ u`, `B_c = Σ u B(S) / Σ u` (`B = ½(κ_w + κ_r)` unclamped), the minimum itself with
+    /// weight `SEED_WEIGHT`. All weights are continuous in the pose, so are `σ`, `λ`, `S_c` and
+    /// `B_c`, except through the seed and the start of the walks when the minimum jumps; it
+    /// can only jump far across a valley that is level within τ, whose spread is large
+    /// (`λ = 1`), and the centroid's seed weight is small.
+    fn conformal_blend(
+        &self,
+        w: &WheelSetup,
+        s_m: f64,
+        g_m: f64,
+        e_m: &GapEval,
+        partner: Option<(f64, f64)>,
+    ) -> Option<Blend> {
+        if !(g_m < 0.0) {
+            return None;
+        }
+        let tau = (-g_m).min(VALLEY_DEPTH.max(VALLEY_DEPTH_FRACTION * -g_m));
+        // Rigorous shortcut (same result, λ = 0): every detection point lies within
+        // `DETECT_REACH.1` of `s_m`, so its rail slope lies in the slope bounds over the lateral
+        // range of that S interval (wheel-tree root bounds of F, rail sparse table), and a
+        // weighted standard deviation of values in [a, b] is at most (b − a)/2.
+        {
+            let [flo, fhi, _, _] = self.search.wheel_tree[1];
+            let span = |c: f64, a: f64, b: f64| {
+                let (x, y) = (c * a, c * b);
+                if x <= y {
+                    (x, y)
+                } else {
+                    (y, x)
+                }
+            };
+            let d = DETECT_REACH.1;
+            let (s1, s2) = span(w.ls, s_m - d, s_m + d);
+            let (f1, f2) = span(w.lf, flo, fhi);
+            let (lmin, lmax) = (w.l0 + s1 + f1, w.l0 + s2 + f2);
+            let (ya, yb) = if w.sigma > 0.0 {
+                (lmin - w.rail_off, lmax - w.rail_off)
+            } else {
+                (w.rail_off - lmax, w.rail_off - lmin)
+            };
+            let [hlo, hhi] = self.search.rail_slope(ya - 1e-9, yb + 1e-9);
+            let (m1, m2) = if w.sigma > 0.0 {
+                (hlo + w.tilt, hhi + w.tilt)
+            } else {
+                (-hhi + w.tilt, -hlo + w.tilt)
+            };
+            let m_sq_min = if m1 <= 0.0 && m2 >= 0.0 {
+                0.0
+            } else {
+                (m1 * m1).min(m2 * m2)
+            };
+            // The margin covers the rounding of the computed spread (≲ 1e-8 rad).
+            if 0.5 * (m2 - m1) / (1.0 + m_sq_min) < CONFORMAL_SPREAD_START - 1e-7 {
+                return None;
+            }
+        }
+        let (mut su, mut sm, mut smm) = (0.0, 0.0, 0.0);
+        let stride = self.detect_stride;
+        self.valley_walk(
+            s_m,
+            g_m,
+            tau,
+            partner,
+            self.grid_h * stride as f64,
+            (self.grid_n / stride) as i64,
+            Some(DETECT_REACH),
+            |k| self.gap_slope_grid(w, k as usize * stride),
+            |_, u, &m| {
+                su += u;
+                sm += u * m;
+                smm += u * m * m;
+            },
+        );
+        if su == 0.0 {
+            // No detection point in the window: the minimum alone, no spread.
+            return None;
+        }
+        let m0 = e_m.rail_slope;
+        let (su, sm, smm) = (su + 1.0, sm + m0, smm + m0 * m0);
+        let mean = sm / su;
+        let var = (smm / su - mean * mean).max(0.0);
+        let spread = var.sqrt() / (1.0 + mean * mean);
+        let x =
+            (spread - CONFORMAL_SPREAD_START) / (CONFORMAL_SPREAD_FULL - CONFORMAL_SPREAD_START);
+        if !(x > 0.0) {
+            return None;
+        }
+        let x = x.min(1.0);
+        let lambda = x * x * (3.0 - 2.0 * x);
+        let b0 = lateral_curvature(e_m);
+        let (mut sw, mut sws, mut swb) = (SEED_WEIGHT, SEED_WEIGHT * s_m, SEED_WEIGHT * b0);
+        let hl = CENTROID_STEP;
+        self.valley_walk(
+            s_m,
+            g_m,
+            tau,
+            partner,
+            hl,
+            ((self.grid_h * self.grid_n as f64) / hl).floor() as i64,
+            None,
+            |k| {
+                let e = self.gap(w, self.s_lo + hl * k as f64);
+                (e.g, lateral_curvature(&e))
+            },
+            |s, u, &b| {
+                sw += u;
+                sws += u * s;
+                swb += u * b;
+            },
+        );
+        Some(Blend {
+            lambda,
+            s_c: sws / sw,
+            b_min: b0,
+            b_c: swb / sw,
+        })
     }
 
     /// Safeguarded Newton on g'(S) = 0 inside [lo, hi], from s0.
@@ -1039,20 +1328,54 @@ impl WheelsetContactModel {
                 what: "contact gap",
             });
         }
-        let make = |s: f64| self.candidate(&w, &sec, s, position, rotation, sigma);
+        // Candidate at the minimum `s` (gap `g`), moved towards its valley centroid where the
+        // valley is conformal (step 6; `partner`: the other candidate and its load share).
+        let make = |s: f64, g: f64, partner: Option<(f64, f64)>| {
+            let e = self.gap(&w, s);
+            match self.conformal_blend(&w, s, g, &e, partner) {
+                None => self.candidate(&w, &sec, s, &e, position, rotation, sigma, None),
+                Some(b) => {
+                    let s_star = s + b.lambda * (b.s_c - s);
+                    let e_star = self.gap(&w, s_star);
+                    self.candidate(
+                        &w,
+                        &sec,
+                        s_star,
+                        &e_star,
+                        position,
+                        rotation,
+                        sigma,
+                        Some(b),
+                    )
+                }
+            }
+        };
         let mut out = [None, None];
         match i2 {
             Some(j) => {
                 let (sa, sb) = (refined[i1].0, refined[j].0);
-                let mut primary = make(sa);
-                let mut second = make(sb);
+                let (ga, gb) = (refined[i1].1, refined[j].1);
+                let gbar = self.barrier(&w, sa, sb, ga, gb);
+                // Load shares of the two minima (the depth split below; with separate
+                // interference regions, gbar ≥ 0, the full depths): they taper each valley
+                // window towards the other minimum, continuously as either one folds away.
+                let (qa, qb) = (gbar.min(0.0) - ga, gbar.min(0.0) - gb);
+                let (share_a, share_b) = if qa + qb > 0.0 {
+                    (qa / (qa + qb), qb / (qa + qb))
+                } else {
+                    (0.5, 0.5)
+                };
+                let mut primary = make(sa, ga, Some((sb, share_b)));
+                let mut second = make(sb, gb, Some((sa, share_a)));
+                // The gap stays the minimum's (the rigid approach; the valley centroid only
+                // places the point, the normal and the curvatures).
+                primary.gap = ga;
+                second.gap = gb;
                 // Two minima of one connected interference region (negative barrier g_b
                 // between them): each gets its own depth below the barrier, p = g_b − g, plus
                 // a share of the common depth −g_b in proportion to p. Continuous when the
                 // shallower minimum folds away (p → 0), when the two swap roles (symmetric),
                 // and when the barrier crosses zero (back to the full depths −g).
-                let (ga, gb) = (refined[i1].1, refined[j].1);
-                let gbar = self.barrier(&w, sa, sb, ga, gb);
                 if gbar < 0.0 {
                     let (pa, pb) = (gbar - ga, gbar - gb);
                     let tot = pa + pb;
@@ -1073,9 +1396,11 @@ impl WheelsetContactModel {
                 out[1] = Some(flange);
             }
             None => {
-                let s = refined[i1].0;
+                let (s, g) = refined[i1];
                 let slot = if s < p.flange_zone_start { 1 } else { 0 };
-                out[slot] = Some(make(s));
+                let mut c = make(s, g, None);
+                c.gap = g;
+                out[slot] = Some(c);
             }
         }
         Ok(WheelGeometry {
@@ -1085,17 +1410,20 @@ impl WheelsetContactModel {
         })
     }
 
+    /// Contact geometry at wheel profile coordinate `s` with the gap evaluation `e` there.
+    #[allow(clippy::too_many_arguments)]
     fn candidate(
         &self,
         w: &WheelSetup,
         sec: &RailSection,
         s: f64,
+        e: &GapEval,
         position: &Vector3<f64>,
         rotation: &Matrix3<f64>,
         sigma: f64,
+        blend: Option<Blend>,
     ) -> ContactGeometry {
         let p = &self.params;
-        let e = self.gap(w, s);
         let alpha = e.rail_slope.atan();
         let (sa, ca) = alpha.sin_cos();
         let normal = sec.n * (-sa) + sec.b * ca;
@@ -1108,10 +1436,21 @@ impl WheelsetContactModel {
         let x_long = sec.t.dot(&(wheel_point - sec.position));
         let rail_point = sec.position + sec.n * e.l + sec.b * e.rail_h + sec.t * x_long;
         let curv_a = ca.abs() / (2.0 * r);
-        let kr = -e.rail_curv / (1.0 + e.rail_slope * e.rail_slope).powf(1.5);
-        let kw =
-            e.dl.signum() * (e.dl * e.ddv - e.dv * e.ddl) / (e.dl * e.dl + e.dv * e.dv).powf(1.5);
-        let mut curv_b = 0.5 * (kr + kw);
+        let mut curv_b = match blend {
+            None => lateral_curvature(e),
+            // Conformal valley: the point curvature here, limited to the range between the
+            // minimum's and the valley mean (off the minimum the spline curvature can take any
+            // value, e.g. negative on the concave part of g between two minima), blended into
+            // the valley mean.
+            Some(b) => {
+                let (lo, hi) = if b.b_min <= b.b_c {
+                    (b.b_min, b.b_c)
+                } else {
+                    (b.b_c, b.b_min)
+                };
+                (1.0 - b.lambda) * lateral_curvature(e).clamp(lo, hi) + b.lambda * b.b_c
+            }
+        };
         let curv_a = curv_a.max(MIN_CURVATURE_RATIO * curv_b.abs());
         curv_b = curv_b.max(MIN_CURVATURE_RATIO * curv_a);
         ContactGeometry {

@@ -458,13 +458,11 @@ fn contact_forces_are_continuous_through_the_two_point_zone() {
 /// force with it (by ~280 kN). Scan y over 6.80–7.10 mm in 2 µm steps at rest (elastic forces).
 /// Bound on a continuous field per 2 µm step: Hertz part 1.5 (N/δ)|dδ/dy|·Δy with N ≤ 3e5 N,
 /// δ ≥ 0.1 mm, |dδ/dy| ≤ 1 gives ≤ 9 kN; rotation of the normal N·|dγ/dy|·Δy with the contact
-/// angle crossing the 29° valley over ≥ 40 µm (measured ≈ 60 µm) gives ≤ 3.8 kN; so 15 kN.
+/// angle crossing the 29° valley over ≥ 40 µm (checked below) gives ≤ 3.8 kN; so 15 kN.
 ///
-/// KNOWN OPEN BUG (issue 5 note): this fails today with a 294.9 kN jump at y = 6.954 mm. A
-/// centroid-of-valley contact point fixes it (largest step 6.4 kN) but made the vehicle
-/// benchmark 3.1x slower, so it is not merged; run with `--ignored` to reproduce.
+/// The lowest-point contact jumped by 294.9 kN at y = 6.954 mm; the valley-centroid contact
+/// point of conformal valleys (model docs, step 6) makes the field continuous.
 #[test]
-#[ignore = "known open bug: conformal S1002/UIC60 1:20 flange-root contact jumps (issue 5)"]
 fn contact_force_is_continuous_across_the_conformal_flange_root() {
     let mut cfg = ContactModelConfig::manchester();
     cfg.wheel.nominal_radius_m = 0.445;
@@ -496,6 +494,8 @@ fn contact_force_is_continuous_across_the_conformal_flange_root() {
     let (mut prev, _) = left_force(6.80e-3);
     let (mut jump, mut at) = (0.0f64, 0.0);
     let (mut g_lo, mut g_hi) = (f64::INFINITY, 0.0f64);
+    // Shifts where the flange contact angle last was below 40° and first above 69°.
+    let (mut y_below, mut y_above) = (f64::NAN, f64::NAN);
     for k in 1..=150 {
         let y = 6.80e-3 + h * k as f64;
         let (cur, g) = left_force(y);
@@ -505,20 +505,141 @@ fn contact_force_is_continuous_across_the_conformal_flange_root() {
         }
         g_lo = g_lo.min(g);
         g_hi = g_hi.max(g);
+        if g.to_degrees() < 40.0 {
+            y_below = y;
+        }
+        if g.to_degrees() > 69.0 && y_above.is_nan() {
+            y_above = y;
+        }
         prev = cur;
     }
     println!(
         "largest change of the left wheel force per 2 µm: {:.1} kN at y = {:.3} mm; \
-         flange contact angle {:.1}°–{:.1}°",
+         flange contact angle {:.1}°–{:.1}°, from 40° to 69° over y = {:.3}–{:.3} mm",
         jump * 1e-3,
         at * 1e3,
         g_lo.to_degrees(),
-        g_hi.to_degrees()
+        g_hi.to_degrees(),
+        y_below * 1e3,
+        y_above * 1e3
     );
-    // The scan must actually cross the valley (else the test proves nothing).
+    // The scan must actually cross the valley (else the test proves nothing), and the
+    // premise of the bound: the 29° crossing takes at least 40 µm of shift.
     assert!(g_lo.to_degrees() < 42.0 && g_hi.to_degrees() > 66.0);
+    assert!(
+        y_above - y_below >= 40e-6,
+        "valley crossed over {y_below}–{y_above}"
+    );
     assert!(
         jump < 15e3,
         "left wheel force jumps by {jump} N at y = {at}"
     );
+}
+
+/// S1002 on UIC60 1:40, standard gauge (the benchmark vehicle's contact): a quasi-static sweep
+/// of the lateral shift y = 4–7 mm through the tread → flange two-point zone (the flange patch
+/// appears near 4.4 mm, the tread patch unloads near 5.2 mm) and on through the flange root
+/// (the flange contact angle rises gradually from 16° to ≈ 45°, then to 70° within a few µm
+/// near 6.25 mm, where the S1002 flange root and the UIC60 gauge corner are conformal). Pose at each y: the rigid contact (height and roll
+/// with both wheels just touching) pressed down by 80 µm (tread loads ≈ 60 kN, as in the
+/// benchmark), at rest (elastic forces), yaw 0 and 2.4 mrad per mm of shift. The coupled
+/// co-simulation has to cross this zone, so every patch force must be a continuous function
+/// of the pose: a patch appears and vanishes with zero force (Hertz, N ∝ δ^1.5), no patch
+/// flickers, and no force jumps.
+///
+/// Method: 1 µm steps. Every step that changes a patch force by more than 1 kN, and every
+/// step where a patch appears or vanishes (an absent patch counts as zero force), is halved
+/// 20 times, keeping the half with the larger change of that patch's force. A jump keeps its
+/// size under halving; a continuous field's change over the final 1e-12 m is below 1 N unless
+/// its slope exceeds 1e12 N/m (a force change of 1e9 N per mm, far above any contact
+/// stiffness, ~1e9 N/m). So: each halved change < 1 N, and each patch slot changes between
+/// absent and present at most once over the sweep. The lowest-point contact jumped by
+/// 69 kN (yaw 0) at the flange root.
+#[test]
+fn patch_forces_are_continuous_through_the_tread_flange_transition() {
+    let m = model();
+    let track = StraightTrack { rail_spacing: 1.5 };
+    let dz = 8e-5;
+    for yaw_per_m in [0.0, 2.4] {
+        let forces = |y: f64| -> [Option<Vector3<f64>>; 4] {
+            let yaw = yaw_per_m * y;
+            let rc = rigid_contact(&m, y, yaw).unwrap();
+            let (p, r) = pose(y, yaw, rc.height - dz, rc.roll);
+            let state = WheelsetState {
+                position: p,
+                rotation: r,
+                velocity: Vector3::zeros(),
+                omega: Vector3::zeros(),
+            };
+            let res = m
+                .evaluate(&track, &RigidRails, 0, 10.0, &state, 0.0)
+                .unwrap();
+            res.patches.map(|p| p.map(|p| p.force_on_wheel))
+        };
+        let change = |a: Option<Vector3<f64>>, b: Option<Vector3<f64>>| {
+            (a.unwrap_or_else(Vector3::zeros) - b.unwrap_or_else(Vector3::zeros)).norm()
+        };
+        let h = 1e-6;
+        let (y0, n) = (4e-3, 3000);
+        let mut prev = forces(y0);
+        let mut events = [0usize; 4];
+        let mut max_step = [0.0f64; 4];
+        let (mut refined, mut worst) = (0usize, 0.0f64);
+        for k in 1..=n {
+            let y = y0 + h * k as f64;
+            let cur = forces(y);
+            for slot in 0..4 {
+                let d = change(prev[slot], cur[slot]);
+                max_step[slot] = max_step[slot].max(d);
+                let event = prev[slot].is_some() != cur[slot].is_some();
+                if event {
+                    events[slot] += 1;
+                    println!(
+                        "yaw {yaw_per_m} mrad/mm: patch {slot} {} at y = {:.3} mm with {:.0} N",
+                        if cur[slot].is_some() {
+                            "appears"
+                        } else {
+                            "vanishes"
+                        },
+                        y * 1e3,
+                        d
+                    );
+                }
+                if !(event || d > 1e3) {
+                    continue;
+                }
+                refined += 1;
+                let (mut a, mut b) = (y - h, y);
+                let (mut fa, mut fb) = (prev[slot], cur[slot]);
+                for _ in 0..20 {
+                    let mid = 0.5 * (a + b);
+                    let fm = forces(mid)[slot];
+                    if change(fa, fm) >= change(fm, fb) {
+                        (b, fb) = (mid, fm);
+                    } else {
+                        (a, fa) = (mid, fm);
+                    }
+                }
+                let dh = change(fa, fb);
+                worst = worst.max(dh);
+                assert!(
+                    dh < 1.0,
+                    "yaw {yaw_per_m}: patch {slot} force jumps by {dh} N at y = {a} \
+                     (step change {d} N)"
+                );
+            }
+            prev = cur;
+        }
+        println!(
+            "yaw {yaw_per_m} mrad/mm: largest 1 µm step per patch (left tread, left flange, \
+             right tread, right flange) {:.0?} N; {refined} steps halved, largest change \
+             over 1e-12 m {worst:.2e} N",
+            max_step
+        );
+        // Not vacuous: the flange patch appears and the tread patch unloads on the left wheel,
+        // and the flange root crossing is among the halved steps.
+        assert_eq!(events[..2], [1, 1], "left wheel patch events {events:?}");
+        assert!(events.iter().all(|&e| e <= 1), "patch flicker {events:?}");
+        assert!(refined >= 3 && max_step[1] > 1e3);
+    }
 }
