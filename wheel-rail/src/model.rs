@@ -45,7 +45,7 @@
 //!    and its lowest point — hence γ, the normal, the penetration `−g cos γ` and the Hertz
 //!    curvatures — jumps across the valley under a µm change of the pose (the force by up to
 //!    ~300 kN). For every candidate with interference, the search-grid points (≈ 2 mm apart,
-//!    within 7 mm) whose gap is within `τ = min(|g|, max(25 µm, |g|/4))` of the minimum
+//!    within 7 mm) whose gap is within `τ = min(|g|, max(50 µm, |g|/4))` of the minimum
 //!    and connected to it below that level give the angular spread σ of the rail normal over
 //!    the valley; the contact point is moved from the minimum `S_m` to
 //!    `S* = S_m + λ (S_c − S_m)` and `B` to `(1 − λ) B̃(S*) + λ B_c`, with `S_c`, `B_c` the
@@ -303,6 +303,9 @@ struct SearchTables {
     /// `F, F', F''` at every grid point `S_k = s_lo + h·k`, `k = 0..=grid_n`: the very values
     /// `WheelProfile::eval` returns there (evaluated with the same expression).
     grid_f: Vec<crate::spline::Eval>,
+    /// The grid points `S_k = s_lo + h·k` themselves (the same expression, evaluated once: an
+    /// integer-to-float conversion and a multiply-add less per visited point).
+    grid_s: Vec<f64>,
     /// Segment tree over the grid intervals (`leaves` leaves, node 1 = root, children
     /// `2i, 2i+1`): rigorous `[F_min, F_max, F'_min, F'_max]` over the node's S range.
     wheel_tree: Vec<[f64; 4]>,
@@ -318,18 +321,27 @@ struct SearchTables {
 /// Width of the rail blocks of the search's slope table [m] (0.5 mm: five spline pieces).
 const RAIL_BLOCK: f64 = 5.0e-4;
 /// Nodes spanning at most this many grid intervals are scanned point by point.
-const SCAN_LEAF: usize = 4;
+///
+/// With `SCAN_START = 16`: a start node whose sign `dg_sign` cannot prove is scanned as its two
+/// halves. Tuned on the wheelset poses of the mb-vehicle benchmark run (220 508 evaluations,
+/// callgrind): (leaf, start) = (8, 16) costs 8 % fewer instructions per evaluation than
+/// (4, 8), (2, 8), (4, 16) or (8, 32) — one point evaluation costs about as much as one node
+/// test, and smaller nodes rarely decide near a contact. The choice does not change results
+/// (tests/search.rs).
+const SCAN_LEAF: usize = 8;
 /// Size (in grid intervals, a power of two) of the tree nodes the bounded scan starts from.
-const SCAN_START: usize = 8;
+const SCAN_START: usize = 16;
+const _: () = assert!(SCAN_START.is_power_of_two());
+/// Depth-first stack of the bounded scan below a start node of at most `SCAN_START` intervals.
+const SCAN_STACK: usize = SCAN_START.trailing_zeros() as usize + 1;
 /// Margin of the sign test on the bounded `g'` (dimensionless slope): far above the rounding
 /// of the evaluated `g'` (~1e-15 for slopes of order 1), far below any slope that matters.
 const SIGN_MARGIN: f64 = 1e-9;
 
 impl SearchTables {
     fn build(wheel: &WheelProfile, rail: &RailProfile, s_lo: f64, h: f64, grid_n: usize) -> Self {
-        let grid_f = (0..=grid_n)
-            .map(|k| wheel.eval(s_lo + h * k as f64))
-            .collect();
+        let grid_s: Vec<f64> = (0..=grid_n).map(|k| s_lo + h * k as f64).collect();
+        let grid_f = grid_s.iter().map(|&s| wheel.eval(s)).collect();
         let leaves = grid_n.next_power_of_two();
         let empty = [
             f64::INFINITY,
@@ -377,6 +389,7 @@ impl SearchTables {
         }
         SearchTables {
             grid_f,
+            grid_s,
             wheel_tree,
             leaves,
             rail_table,
@@ -397,7 +410,9 @@ impl SearchTables {
             if u <= 0.0 {
                 0
             } else {
-                (u as usize).min(nb - 1)
+                // (Through i64: the same index for the positive `u` here, and a cheaper
+                // conversion than the unsigned one without AVX-512.)
+                (u as i64 as usize).min(nb - 1)
             }
         };
         let (i0, i1) = (idx(ya), idx(yb));
@@ -489,13 +504,29 @@ struct Blend {
 
 /// Depth floor τ0 of the valley window of a contact [m]: grid points whose gap lies within
 /// `τ = min(|g|, max(τ0, κ|g|))` of a minimum of gap `g < 0` (and are connected to it below
-/// that level) count as level with it (`WheelsetContactModel::conformal_blend`). Constant for
-/// τ0 ≤ |g| ≤ τ0/κ = 100 µm (the contact point stays translation-exact there: lowering the
-/// rail by d changes every gap by d and nothing else); beyond, κ|g| lets a deep conformal
-/// contact spread over its valley: the S1002/UIC60 1:20 flange-root valley tilts by ≈ 1.8 µm
-/// per µm of lateral shift (tan 69° − tan 40°), so τ ≈ 56 µm at |g| = 225 µm spreads the
-/// crossing of its 4–5 mm over ≈ 130 µm of shift (tests/geometry.rs) instead of a jump.
-const VALLEY_DEPTH: f64 = 2.5e-5;
+/// that level) count as level with it (`WheelsetContactModel::conformal_blend`). Up to
+/// `|g| = τ0` the window is the whole interpenetration region; it is constant from τ0 to
+/// τ0/κ = 200 µm, which holds the Hertz approach of most wheel loads (≈ 80–100 µm at 55 kN on
+/// the tread), and there the contact point is translation-exact: lowering the rail by d
+/// changes every gap by d and nothing else, so a vertical rail motion does not move the
+/// contact point; beyond, κ|g| lets a deep conformal contact spread over its valley (the
+/// S1002/UIC60 1:20 flange-root valley tilts by ≈ 1.8 µm per µm of lateral shift,
+/// tan 69° − tan 40°).
+///
+/// 50 µm, measured against 25 µm and 100 µm:
+/// - the Alfa Pendular-like trailer on the Iberian curve (S1002/UIC60 1:20) hopped on axle 3
+///   at the curve exit with 25 µm (Q 0 ↔ 149 kN over 41.5–43.5 s, 716 k evaluations for
+///   52 s); with 50 µm it does not (Q ≤ 65 kN, 666 k evaluations), nor with 100 µm;
+/// - the coupled thesis §3.5.2 Case 3 (1:40) over its first 12 s: 37 windows unconverged with
+///   50 µm, 39 with 25 µm, 112 with 100 µm (residual up to 5e-6 m instead of 2.8e-7 m: below
+///   τ0 the contact point follows the approach, i.e. the rail's vertical motion);
+/// - the largest force step per 2 µm across the 1:20 conformal flange root stays 7.3 kN, and
+///   the largest 1 µm step through the 1:40 tread → flange transition falls from 17.2 to
+///   12.1 kN (tests/geometry.rs).
+///
+/// Tread contacts keep the exact lowest point (σ < 2°): the vehicle benchmark on irregular
+/// straight track takes the same 27 234 steps with any of the three values.
+const VALLEY_DEPTH: f64 = 5.0e-5;
 /// Depth fraction κ of the valley window (see [`VALLEY_DEPTH`]).
 const VALLEY_DEPTH_FRACTION: f64 = 0.25;
 /// Angular spread σ of the contact normal over the valley window [rad] up to which the contact
@@ -687,7 +718,7 @@ impl WheelsetContactModel {
     /// (bit-identical to `gap(w, s_lo + h·k)`).
     #[inline]
     fn gap_grid(&self, w: &WheelSetup, k: usize) -> GapEval {
-        self.gap_with(w, self.s_lo + self.grid_h * k as f64, self.search.grid_f[k])
+        self.gap_with(w, self.search.grid_s[k], self.search.grid_f[k])
     }
 
     #[inline]
@@ -733,7 +764,9 @@ impl WheelsetContactModel {
         while k <= k1.min(self.grid_n as i64) {
             let s = self.s_lo + h * k as f64;
             if s > lo && s < hi {
-                m = m.max(self.gap_grid(w, k as usize).g);
+                // Gap only (same expression as `gap_grid(w, k).g`, inlined without the
+                // derivatives).
+                m = m.max(self.gap_slope_grid(w, k as usize).0);
             }
             k += 1;
         }
@@ -805,7 +838,7 @@ impl WheelsetContactModel {
     /// [`Self::gap_grid`], same expressions, without the derivatives).
     #[inline]
     fn gap_slope_grid(&self, w: &WheelSetup, k: usize) -> (f64, f64) {
-        let s = self.s_lo + self.grid_h * k as f64;
+        let s = self.search.grid_s[k];
         let f = self.search.grid_f[k].f;
         let l = w.l0 + w.ls * s + w.lf * f;
         let v = w.v0 + w.vs * s + w.vf * f;
@@ -1062,8 +1095,7 @@ impl WheelsetContactModel {
     #[inline]
     fn dg_sign(&self, w: &WheelSetup, node: usize, ka: usize, kb: usize) -> Option<bool> {
         let [flo, fhi, dlo, dhi] = self.search.wheel_tree[node];
-        let h = self.grid_h;
-        let (sa, sb) = (self.s_lo + h * ka as f64, self.s_lo + h * kb as f64);
+        let (sa, sb) = (self.search.grid_s[ka], self.search.grid_s[kb]);
         let span = |c: f64, a: f64, b: f64| {
             let (x, y) = (c * a, c * b);
             if x <= y {
@@ -1110,17 +1142,18 @@ impl WheelsetContactModel {
     /// Sign changes can only sit at evaluated points or at the border between runs, where
     /// both neighbours' gaps are evaluated to form the same estimate as the exhaustive scan.
     fn scan_bounded(&self, w: &WheelSetup, k_lo: usize, k_hi: usize, list: &mut MinimaList) {
-        let h = self.grid_h;
-        let sk = |k: usize| self.s_lo + h * k as f64;
+        let sk = |k: usize| self.search.grid_s[k];
         // Last point with known sign: (index, dg > 0, exact g if evaluated).
         let mut last: Option<(usize, bool, Option<f64>)> = None;
         // Start from the tree nodes of `SCAN_START` intervals covering the range, left to right
         // (the levels above are too wide to decide anything on a rail head); below each, a
-        // depth-first search (the stack holds at most two nodes per level).
+        // depth-first search (each split pops one node and pushes two of half the size, so the
+        // stack holds at most `1 + log2(SCAN_START)` nodes: `SCAN_STACK`; a small array, as
+        // zeroing a large one cost more than the whole scan of a rail head).
         let leaves = self.search.leaves;
         let size = SCAN_START.min(leaves);
         let level_first = leaves / size;
-        let mut stack = [(0usize, 0usize, 0usize); 2 * usize::BITS as usize];
+        let mut stack = [(0usize, 0usize, 0usize); SCAN_STACK];
         // Account for point k with sign `pos` (gap `g` if evaluated).
         let mut visit =
             |k: usize, pos: bool, g: Option<f64>, last: &mut Option<(usize, bool, Option<f64>)>| {
@@ -1262,11 +1295,14 @@ impl WheelsetContactModel {
         // within µm of each other, so grid values cannot rank them), then take the lowest as the
         // primary and the lowest one at least `min_separation` away as the secondary.
         let mut refined = [(0.0f64, f64::INFINITY); MAX_MINIMA];
+        // The gap evaluation at each refined minimum (reused by its candidate).
+        let mut refined_e = [GapEval::default(); MAX_MINIMA];
         for i in 0..nmin {
             let lo = minima[i].0;
             let hi = (lo + h).min(s_hi);
             let s = self.refine(&w, 0.5 * (lo + hi), lo, hi);
-            refined[i] = (s, self.gap(&w, s).g);
+            refined_e[i] = self.gap(&w, s);
+            refined[i] = (s, refined_e[i].g);
         }
         let mut i1 = 0;
         for i in 1..nmin {
@@ -1282,6 +1318,9 @@ impl WheelsetContactModel {
         // loaded patch at once, and two minima of equal depth swap roles without a jump. With
         // a positive barrier (separate interference regions, e.g. tread + flange) g_eff = g.
         let mut g_eff = [f64::INFINITY; MAX_MINIMA];
+        // The barrier between minimum `i` and the primary `i1`, when computed here (reused for
+        // the pair below: the same grid points in the same order).
+        let mut barrier_to_primary = [None; MAX_MINIMA];
         for i in 0..nmin {
             if i == i1 {
                 g_eff[i] = refined[i].1;
@@ -1308,7 +1347,11 @@ impl WheelsetContactModel {
             }
             let mut barrier = f64::INFINITY;
             for j in [left, right].into_iter().flatten() {
-                barrier = barrier.min(self.barrier(&w, si, refined[j].0, gi, refined[j].1));
+                let b = self.barrier(&w, si, refined[j].0, gi, refined[j].1);
+                if j == i1 {
+                    barrier_to_primary[i] = Some(b);
+                }
+                barrier = barrier.min(b);
             }
             g_eff[i] = gi.max(gi - barrier);
         }
@@ -1328,10 +1371,11 @@ impl WheelsetContactModel {
                 what: "contact gap",
             });
         }
-        // Candidate at the minimum `s` (gap `g`), moved towards its valley centroid where the
-        // valley is conformal (step 6; `partner`: the other candidate and its load share).
-        let make = |s: f64, g: f64, partner: Option<(f64, f64)>| {
-            let e = self.gap(&w, s);
+        // Candidate at minimum `i` (at `s`, gap `g`), moved towards its valley centroid where
+        // the valley is conformal (step 6; `partner`: the other candidate and its load share).
+        let make = |i: usize, partner: Option<(f64, f64)>| {
+            let (s, g) = refined[i];
+            let e = refined_e[i];
             match self.conformal_blend(&w, s, g, &e, partner) {
                 None => self.candidate(&w, &sec, s, &e, position, rotation, sigma, None),
                 Some(b) => {
@@ -1355,7 +1399,13 @@ impl WheelsetContactModel {
             Some(j) => {
                 let (sa, sb) = (refined[i1].0, refined[j].0);
                 let (ga, gb) = (refined[i1].1, refined[j].1);
-                let gbar = self.barrier(&w, sa, sb, ga, gb);
+                // `barrier` is symmetric in its two minima (sorted ends, the same grid points),
+                // except for its start value `ga.max(gb)` when `ga == gb` (±0): reuse the value
+                // computed for `g_eff` only when the two gaps differ.
+                let gbar = match barrier_to_primary[j] {
+                    Some(b) if ga != gb => b,
+                    _ => self.barrier(&w, sa, sb, ga, gb),
+                };
                 // Load shares of the two minima (the depth split below; with separate
                 // interference regions, gbar ≥ 0, the full depths): they taper each valley
                 // window towards the other minimum, continuously as either one folds away.
@@ -1365,8 +1415,8 @@ impl WheelsetContactModel {
                 } else {
                     (0.5, 0.5)
                 };
-                let mut primary = make(sa, ga, Some((sb, share_b)));
-                let mut second = make(sb, gb, Some((sa, share_a)));
+                let mut primary = make(i1, Some((sb, share_b)));
+                let mut second = make(j, Some((sa, share_a)));
                 // The gap stays the minimum's (the rigid approach; the valley centroid only
                 // places the point, the normal and the curvatures).
                 primary.gap = ga;
@@ -1398,7 +1448,7 @@ impl WheelsetContactModel {
             None => {
                 let (s, g) = refined[i1];
                 let slot = if s < p.flange_zone_start { 1 } else { 0 };
-                let mut c = make(s, g, None);
+                let mut c = make(i1, None);
                 c.gap = g;
                 out[slot] = Some(c);
             }

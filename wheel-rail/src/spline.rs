@@ -10,10 +10,14 @@ pub struct CubicSpline {
     xs: Vec<f64>,
     /// `Some(h)` when the knots are uniform with spacing `h`.
     uniform: Option<f64>,
-    /// Per interval: `f = c0 + t(c1 + t(c2 + t c3))`, `t = x − x_i` (fast evaluation).
-    coef: Vec<[f64; 4]>,
+    /// Per interval `i`: `[x_i, c0, c1, c2, c3]` with `f = c0 + t(c1 + t(c2 + t c3))`,
+    /// `t = x − x_i` (fast evaluation: one load of one record per evaluation).
+    pieces: Vec<[f64; 5]>,
     /// `1/h` for uniform knots.
     inv_h: f64,
+    /// First and last knot (`xs[0]`, `xs[n − 1]`), kept next to the pieces for the hot path.
+    x_first: f64,
+    x_last: f64,
 }
 
 /// Value and first two derivatives of a curve at one point.
@@ -64,10 +68,11 @@ impl CubicSpline {
             .windows(2)
             .all(|w| ((w[1] - w[0]) - h).abs() <= 1e-9 * h)
             .then_some(h);
-        let coef = (0..n - 1)
+        let pieces = (0..n - 1)
             .map(|i| {
                 let hi = xs[i + 1] - xs[i];
                 [
+                    xs[i],
                     ys[i],
                     (ys[i + 1] - ys[i]) / hi - hi * (2.0 * m[i] + m[i + 1]) / 6.0,
                     0.5 * m[i],
@@ -76,9 +81,11 @@ impl CubicSpline {
             })
             .collect();
         Some(CubicSpline {
+            x_first: xs[0],
+            x_last: xs[n - 1],
             xs,
             uniform,
-            coef,
+            pieces,
             inv_h: 1.0 / h,
         })
     }
@@ -94,32 +101,34 @@ impl CubicSpline {
 
     /// First knot.
     pub fn x_min(&self) -> f64 {
-        self.xs[0]
+        self.x_first
     }
 
     /// Last knot.
     pub fn x_max(&self) -> f64 {
-        self.xs[self.xs.len() - 1]
+        self.x_last
     }
 
     #[inline]
     fn interval(&self, x: f64) -> usize {
-        let n = self.xs.len();
+        let last = self.pieces.len() - 1;
         match self.uniform {
             Some(_) => {
                 // For a positive value the float-to-integer cast truncates, which equals
                 // `floor` (and avoids a libm call on targets without SSE4.1 rounding).
-                let i = (x - self.xs[0]) * self.inv_h;
+                let i = (x - self.x_first) * self.inv_h;
                 if i <= 0.0 {
                     0
                 } else {
-                    (i as usize).min(n - 2)
+                    // (Through i64: the same index for the positive `i` here, and a cheaper
+                    // conversion than the unsigned one without AVX-512.)
+                    (i as i64 as usize).min(last)
                 }
             }
             None => {
                 // Binary search: last knot <= x.
                 let i = self.xs.partition_point(|&k| k <= x);
-                i.saturating_sub(1).min(n - 2)
+                i.saturating_sub(1).min(last)
             }
         }
     }
@@ -127,24 +136,29 @@ impl CubicSpline {
     /// Value, slope and second derivative at `x` (linear continuation outside the knots).
     #[inline]
     pub fn eval(&self, x: f64) -> Eval {
-        let n = self.xs.len();
-        if x < self.xs[0] {
-            let e = self.eval_in(0, self.xs[0]);
-            return Eval {
-                f: e.f + e.d1 * (x - self.xs[0]),
-                d1: e.d1,
-                d2: 0.0,
-            };
-        }
-        if x > self.xs[n - 1] {
-            let e = self.eval_in(n - 2, self.xs[n - 1]);
-            return Eval {
-                f: e.f + e.d1 * (x - self.xs[n - 1]),
-                d1: e.d1,
-                d2: 0.0,
-            };
+        // Small enough to inline into the contact search; the linear continuation is out of
+        // line. (NaN takes the inner path, as before: piece 0, NaN results.)
+        if x < self.x_first || x > self.x_last {
+            return self.eval_outside(x);
         }
         self.eval_in(self.interval(x), x)
+    }
+
+    /// Linear continuation beyond the knots (`x < x_first` or `x > x_last`).
+    #[cold]
+    #[inline(never)]
+    fn eval_outside(&self, x: f64) -> Eval {
+        let (i, x_end) = if x < self.x_first {
+            (0, self.x_first)
+        } else {
+            (self.pieces.len() - 1, self.x_last)
+        };
+        let e = self.eval_in(i, x_end);
+        Eval {
+            f: e.f + e.d1 * (x - x_end),
+            d1: e.d1,
+            d2: 0.0,
+        }
     }
 
     /// Rigorous bounds of the value and the slope over `[x0, x1]`, as evaluated by
@@ -189,7 +203,7 @@ impl CubicSpline {
                 let (a, b) = (self.xs[i], self.xs[i + 1]);
                 let ta = (lo.max(a).min(b)) - a;
                 let tb = (hi.min(b).max(a)) - a;
-                let [_, c1, c2, c3] = self.coef[i];
+                let [_, _, c1, c2, c3] = self.pieces[i];
                 add(self.eval_in(i, a + ta), &mut f, &mut d);
                 add(self.eval_in(i, a + tb), &mut f, &mut d);
                 // Slope vertex: d1'(t) = 2c2 + 6c3 t = 0.
@@ -228,8 +242,8 @@ impl CubicSpline {
 
     #[inline]
     fn eval_in(&self, i: usize, x: f64) -> Eval {
-        let [c0, c1, c2, c3] = self.coef[i];
-        let t = x - self.xs[i];
+        let [xi, c0, c1, c2, c3] = self.pieces[i];
+        let t = x - xi;
         Eval {
             f: c0 + t * (c1 + t * (c2 + t * c3)),
             d1: c1 + t * (2.0 * c2 + 3.0 * t * c3),
@@ -256,6 +270,27 @@ mod tests {
             assert!((e.d1 - x.cos()).abs() < 1e-4);
             assert!((e.d2 + x.sin()).abs() < 1e-2);
         }
+    }
+
+    #[test]
+    fn continues_linearly_beyond_the_knots() {
+        // Outside the knots `eval` (its out-of-line branch) must return the end value plus the
+        // end slope times the distance, zero curvature; the same expressions, so the tolerance
+        // is a few ulps of the values (|f| ≲ 2 here).
+        let xs: Vec<f64> = (0..=40).map(|i| i as f64 * 0.05).collect();
+        let ys: Vec<f64> = xs.iter().map(|x| x.sin()).collect();
+        let s = CubicSpline::new(xs, ys).unwrap();
+        let (a, b) = (s.x_min(), s.x_max());
+        for (x, end) in [(a - 0.3, a), (a - 1e-9, a), (b + 1e-9, b), (b + 0.7, b)] {
+            let e_end = s.eval(end);
+            let e = s.eval(x);
+            assert!((e.f - (e_end.f + e_end.d1 * (x - end))).abs() < 1e-15);
+            assert_eq!(e.d1, e_end.d1);
+            assert_eq!(e.d2, 0.0);
+        }
+        // Inside, the ends are ordinary knots (curvature of the natural spline: zero).
+        assert!(s.eval(a).d2.abs() < 1e-12 && s.eval(b).d2.abs() < 1e-12);
+        assert!(s.eval(f64::NAN).f.is_nan());
     }
 
     #[test]
