@@ -557,6 +557,17 @@ const DETECT_REACH: (f64, f64) = (5e-3, 7e-3);
 /// depth τ (small: when the minimum jumps across a level valley the sums change by this much).
 const SEED_WEIGHT: f64 = 0.05;
 
+/// The interval `{c·x : x ∈ [a, b]}` as `(lo, hi)`.
+#[inline]
+fn span(c: f64, a: f64, b: f64) -> (f64, f64) {
+    let (x, y) = (c * a, c * b);
+    if x <= y {
+        (x, y)
+    } else {
+        (y, x)
+    }
+}
+
 /// Relative lateral curvature `B = ½(κ_w + κ_r)` at a gap evaluation, before clamping (profile
 /// curvatures in the rail section, convex positive).
 #[inline]
@@ -885,29 +896,8 @@ impl WheelsetContactModel {
         // weighted standard deviation of values in [a, b] is at most (b − a)/2.
         {
             let [flo, fhi, _, _] = self.search.wheel_tree[1];
-            let span = |c: f64, a: f64, b: f64| {
-                let (x, y) = (c * a, c * b);
-                if x <= y {
-                    (x, y)
-                } else {
-                    (y, x)
-                }
-            };
             let d = DETECT_REACH.1;
-            let (s1, s2) = span(w.ls, s_m - d, s_m + d);
-            let (f1, f2) = span(w.lf, flo, fhi);
-            let (lmin, lmax) = (w.l0 + s1 + f1, w.l0 + s2 + f2);
-            let (ya, yb) = if w.sigma > 0.0 {
-                (lmin - w.rail_off, lmax - w.rail_off)
-            } else {
-                (w.rail_off - lmax, w.rail_off - lmin)
-            };
-            let [hlo, hhi] = self.search.rail_slope(ya - 1e-9, yb + 1e-9);
-            let (m1, m2) = if w.sigma > 0.0 {
-                (hlo + w.tilt, hhi + w.tilt)
-            } else {
-                (-hhi + w.tilt, -hlo + w.tilt)
-            };
+            let (m1, m2) = self.rail_slope_bounds(w, s_m - d, s_m + d, flo, fhi);
             let m_sq_min = if m1 <= 0.0 && m2 >= 0.0 {
                 0.0
             } else {
@@ -1084,6 +1074,37 @@ impl WheelsetContactModel {
         }
     }
 
+    /// Rigorous bounds `(m₁, m₂)` of the rail slope in the wheel's section coordinates,
+    /// `m = ρ·h'(y) + tilt`, over wheel profile points with `S ∈ [sa, sb]` and `F ∈ [flo, fhi]`:
+    /// the lateral position `ℓ = l0 + ls·S + lf·F` lies in an interval, hence the rail profile
+    /// coordinate `y = ρ(ℓ − rail_off)` (widened by 1 nm for the rounding of ℓ) and, from the
+    /// sparse table, `h'(y)`. Used by the scan's sign test ([`Self::dg_sign`]) and by the
+    /// conformal-valley shortcut.
+    #[inline]
+    fn rail_slope_bounds(
+        &self,
+        w: &WheelSetup,
+        sa: f64,
+        sb: f64,
+        flo: f64,
+        fhi: f64,
+    ) -> (f64, f64) {
+        let (s1, s2) = span(w.ls, sa, sb);
+        let (f1, f2) = span(w.lf, flo, fhi);
+        let (lmin, lmax) = (w.l0 + s1 + f1, w.l0 + s2 + f2);
+        let (ya, yb) = if w.sigma > 0.0 {
+            (lmin - w.rail_off, lmax - w.rail_off)
+        } else {
+            (w.rail_off - lmax, w.rail_off - lmin)
+        };
+        let [hlo, hhi] = self.search.rail_slope(ya - 1e-9, yb + 1e-9);
+        if w.sigma > 0.0 {
+            (hlo + w.tilt, hhi + w.tilt)
+        } else {
+            (-hhi + w.tilt, -hlo + w.tilt)
+        }
+    }
+
     /// Rigorous sign of `g'` over the S range of grid points `ka..=kb` of wheel tree node
     /// `node`: `Some(true)` if `g' > 0` everywhere, `Some(false)` if `g' < 0` everywhere, `None`
     /// if undecided.
@@ -1096,29 +1117,7 @@ impl WheelsetContactModel {
     fn dg_sign(&self, w: &WheelSetup, node: usize, ka: usize, kb: usize) -> Option<bool> {
         let [flo, fhi, dlo, dhi] = self.search.wheel_tree[node];
         let (sa, sb) = (self.search.grid_s[ka], self.search.grid_s[kb]);
-        let span = |c: f64, a: f64, b: f64| {
-            let (x, y) = (c * a, c * b);
-            if x <= y {
-                (x, y)
-            } else {
-                (y, x)
-            }
-        };
-        let (s1, s2) = span(w.ls, sa, sb);
-        let (f1, f2) = span(w.lf, flo, fhi);
-        let (lmin, lmax) = (w.l0 + s1 + f1, w.l0 + s2 + f2);
-        // Rail profile coordinate y = ρ(ℓ − rail_off), widened by 1 nm for the rounding of ℓ.
-        let (ya, yb) = if w.sigma > 0.0 {
-            (lmin - w.rail_off, lmax - w.rail_off)
-        } else {
-            (w.rail_off - lmax, w.rail_off - lmin)
-        };
-        let [hlo, hhi] = self.search.rail_slope(ya - 1e-9, yb + 1e-9);
-        let (m1, m2) = if w.sigma > 0.0 {
-            (hlo + w.tilt, hhi + w.tilt)
-        } else {
-            (-hhi + w.tilt, -hlo + w.tilt)
-        };
+        let (m1, m2) = self.rail_slope_bounds(w, sa, sb, flo, fhi);
         let (a1, a2) = span(w.vf, dlo, dhi);
         let (a1, a2) = (w.vs + a1, w.vs + a2);
         let (b1, b2) = span(w.lf, dlo, dhi);
