@@ -35,15 +35,8 @@ fn amplitude(cfg: &VehicleConfig, speed: f64, conical: Option<f64>) -> f64 {
         Some(lambda) => {
             let model = ConicalContact {
                 cfg: ConicalContactConfig {
-                    conicity: lambda,
-                    nominal_rolling_radius: 0.46,
-                    half_distance: 0.75,
-                    hertz_constant: 8e10,
-                    damping: 0.0,
-                    f11: 1.0e7,
-                    f22: 1.0e7,
-                    reference_load: 60e3,
                     friction: 0.32,
+                    ..ConicalContactConfig::manchester(lambda)
                 },
             };
             VehicleSim::with_contact_model(cfg, Box::new(model), track, speed, 30.0, opts).unwrap()

@@ -172,6 +172,26 @@ pub struct ConicalContactConfig {
     pub friction: f64,
 }
 
+impl ConicalContactConfig {
+    /// The conical reference for Manchester benchmark vehicle 1 at conicity `conicity`: its
+    /// wheels (r0 = 0.46 m, e0 = 0.75 m, `../shared/reference/vehicles/`), the defaults
+    /// documented on the fields (K = 8e10 N/m^1.5, no damping), f11 = f22 = 1e7 N at a
+    /// 60 kN reference load, μ = 0.4. Change fields with struct update syntax.
+    pub fn manchester(conicity: f64) -> Self {
+        ConicalContactConfig {
+            conicity,
+            nominal_rolling_radius: 0.46,
+            half_distance: 0.75,
+            hertz_constant: 8e10,
+            damping: 0.0,
+            f11: 1.0e7,
+            f22: 1.0e7,
+            reference_load: 60e3,
+            friction: 0.4,
+        }
+    }
+}
+
 /// Conical wheels on knife-edge rails with Kalker-linear creep saturated at μN.
 ///
 /// Per wheel (side σ = +1 left, −1 right), with `y` the lateral offset of the wheelset centre from

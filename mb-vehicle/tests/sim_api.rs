@@ -15,17 +15,7 @@ use track_geometry::TrackGeometry;
 
 fn conical() -> Box<ConicalContact> {
     Box::new(ConicalContact {
-        cfg: ConicalContactConfig {
-            conicity: 0.1,
-            nominal_rolling_radius: 0.46,
-            half_distance: 0.75,
-            hertz_constant: 8e10,
-            damping: 0.0,
-            f11: 1.0e7,
-            f22: 1.0e7,
-            reference_load: 60e3,
-            friction: 0.4,
-        },
+        cfg: ConicalContactConfig::manchester(0.1),
     })
 }
 

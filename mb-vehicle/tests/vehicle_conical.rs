@@ -18,15 +18,8 @@ fn configs() -> PathBuf {
 fn conical(lambda: f64, r0: f64) -> ConicalContact {
     ConicalContact {
         cfg: ConicalContactConfig {
-            conicity: lambda,
             nominal_rolling_radius: r0,
-            half_distance: 0.75,
-            hertz_constant: 8e10,
-            damping: 0.0,
-            f11: 1.0e7,
-            f22: 1.0e7,
-            reference_load: 60e3,
-            friction: 0.4,
+            ..ConicalContactConfig::manchester(lambda)
         },
     }
 }
