@@ -8,7 +8,7 @@ use std::cell::Cell;
 use std::path::Path;
 use track_geometry::TrackGeometry;
 use wheel_rail::model::{RailGeometry, RailSection};
-use wheel_rail::{ContactModelConfig, WheelsetContactModel, WheelsetState};
+use wheel_rail::{ContactModelConfig, WheelsetContactModel, WheelsetContactResult, WheelsetState};
 
 /// [`WheelsetContactModel`] (S1002/UIC60 or file profiles, Hertz + Lankarani–Nikravesh,
 /// Kalker / Shen–Hedrick–Elkins / Polach creep) behind the vehicle's contact interface.
@@ -79,9 +79,14 @@ impl WheelRailContact {
             velocity: st.velocity,
             omega: st.omega,
         };
-        let r = self
-            .model
-            .evaluate(track, rails, wheelset, s_hint, &ws, t)
+        let mut r = WheelsetContactResult {
+            force: Vector3::zeros(),
+            moment: Vector3::zeros(),
+            patches: [None; 4],
+            section_s: [s_hint; 2],
+        };
+        self.model
+            .evaluate_into(track, rails, wheelset, s_hint, &ws, t, &mut r)
             .map_err(|e| e.to_string())?;
         out.force = r.force;
         out.moment = r.moment;

@@ -3,7 +3,9 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
 use std::hint::black_box;
-use track_geometry::{ElementConfig, LayoutConfig, StartPose, TrackGeometry};
+use track_geometry::{
+    ElementConfig, Interpolation, Irregularities, LayoutConfig, StartPose, TrackGeometry,
+};
 
 fn curved() -> TrackGeometry {
     let layout = LayoutConfig {
@@ -41,8 +43,33 @@ fn curved() -> TrackGeometry {
     TrackGeometry::from_layout(&layout).expect("valid layout")
 }
 
+/// `curved()` with smooth mm-size irregularities on 2 cm samples (spline knots as in the
+/// vehicle benchmark case).
+fn curved_irregular() -> TrackGeometry {
+    let s: Vec<f64> = (0..=55_000).map(|i| i as f64 * 0.02).collect();
+    let wave = |a: f64, k: f64| -> Vec<f64> { s.iter().map(|&x| a * (k * x).sin()).collect() };
+    let irr = Irregularities::from_rail_profiles(
+        s.clone(),
+        wave(2e-3, 0.41),
+        wave(1e-3, 0.33),
+        wave(2e-3, 0.47),
+        wave(1e-3, 0.29),
+        Interpolation::Cubic,
+    )
+    .expect("valid irregularities");
+    curved().with_irregularities(irr)
+}
+
 fn bench(c: &mut Criterion) {
     let g = curved();
+    let gi = curved_irregular();
+    c.bench_function("rail_frame with irregularities", |b| {
+        let mut s = 0.0;
+        b.iter(|| {
+            s = (s + 0.731) % 1100.0;
+            black_box(gi.rail_frame(0, black_box(s)))
+        })
+    });
     c.bench_function("from_layout 1100 m", |b| b.iter(curved));
     c.bench_function("rail_frame", |b| {
         let mut s = 0.0;

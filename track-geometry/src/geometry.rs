@@ -56,6 +56,72 @@ struct RailSample {
     n: V3,
     /// Rail arc length σ from the start of the track \[m\].
     sigma: f64,
+    /// Chord estimates of dn/ds and db/ds over the interval from this sample to the next
+    /// (`(n₊ − n)/h`, `(b₊ − b)/h` with the sample binormals `b = unit(deriv) × n`), used by
+    /// [`TrackGeometry::rail_eval`] to apply irregularities. Set by [`TrackGeometry::finish`]
+    /// once the samples are final; zero on the last sample and where the next sample has the
+    /// same s (intervals `locate` never returns).
+    dn: V3,
+    db: V3,
+}
+
+/// Uniform-cell index of the sample arc lengths, for an O(1) [`TrackGeometry::locate`].
+///
+/// The range [s_0, s_last] is cut into `start.len() − 1` equal cells no longer than the shortest
+/// sample interval (at most 4 per sample); `start[j]` is the binary-search position of the
+/// cell's left end. A query starts there and walks to the exact position, so the result is the
+/// one of the binary search over all samples for every s, whatever the rounding of the cell
+/// number.
+#[derive(Debug, Clone, Default)]
+struct SampleIndex {
+    s0: f64,
+    inv_cell: f64,
+    start: Vec<usize>,
+}
+
+impl SampleIndex {
+    fn new(s: &[f64]) -> Self {
+        let n = s.len();
+        let len = s[n - 1] - s[0];
+        let h_min = s
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|&h| h > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let cells = if len > 0.0 && h_min.is_finite() {
+            ((len / h_min).ceil().min((4 * n) as f64) as usize).max(1)
+        } else {
+            1
+        };
+        let inv_cell = cells as f64 / len;
+        let start = (0..=cells)
+            .map(|j| {
+                let x = s[0] + len * (j as f64 / cells as f64);
+                s.partition_point(|&v| v <= x)
+            })
+            .collect();
+        SampleIndex {
+            s0: s[0],
+            inv_cell,
+            start,
+        }
+    }
+
+    /// `s.partition_point(|&v| v <= x)` for the samples `s` this index was built from.
+    #[inline]
+    fn partition_point(&self, s: &[f64], x: f64) -> usize {
+        let cells = self.start.len() - 1;
+        // Saturating float → int cast: NaN and negatives give 0, +∞ gives usize::MAX.
+        let j = (((x - self.s0) * self.inv_cell) as usize).min(cells);
+        let mut k = self.start[j];
+        while k > 0 && s[k - 1] > x {
+            k -= 1;
+        }
+        while k < s.len() && s[k] <= x {
+            k += 1;
+        }
+        k
+    }
 }
 
 /// The rail geometry database (thesis Annex A, Table A.1), per rail, with optional
@@ -97,6 +163,8 @@ pub struct TrackGeometry {
     gauge: Option<f64>,
     rail_inclination: f64,
     irregularities: Option<Irregularities>,
+    /// Index for [`Self::locate`], built by [`Self::finish`].
+    index: SampleIndex,
 }
 
 /// Gauss–Legendre nodes and weights on [−1, 1], computed by Newton's method on P_n.
@@ -267,6 +335,7 @@ impl TrackGeometry {
             gauge: layout.gauge_m,
             rail_inclination: layout.rail_inclination,
             irregularities: None,
+            index: SampleIndex::default(),
         };
         let mut pos = V3::from(layout.start.position_m);
         let mut psi0 = layout.start.heading_rad;
@@ -289,6 +358,8 @@ impl TrackGeometry {
                         deriv,
                         n,
                         sigma: sigma[r],
+                        dn: V3::zeros(),
+                        db: V3::zeros(),
                     });
                 }
             };
@@ -331,7 +402,36 @@ impl TrackGeometry {
             psi0 = heading(e, psi0, e.length);
             s0 += e.length;
         }
+        g.finish();
         Ok(g)
+    }
+
+    /// Derived data, computed once the samples are final: the chord frame rates of each
+    /// interval (the expressions [`Self::rail_eval`] would otherwise evaluate on every call,
+    /// from the same operands, hence the same bits) and the interval index.
+    fn finish(&mut self) {
+        let s = &self.s;
+        for rs in &mut self.rails {
+            let bin: Vec<V3> = rs
+                .iter()
+                .map(|a| unit_or(a.deriv, V3::x()).cross(&a.n))
+                .collect();
+            for k in 0..rs.len() {
+                let h = if k + 1 < rs.len() {
+                    s[k + 1] - s[k]
+                } else {
+                    0.0
+                };
+                let (dn, db) = if h > 0.0 {
+                    ((rs[k + 1].n - rs[k].n) / h, (bin[k + 1] - bin[k]) / h)
+                } else {
+                    (V3::zeros(), V3::zeros())
+                };
+                rs[k].dn = dn;
+                rs[k].db = db;
+            }
+        }
+        self.index = SampleIndex::new(&self.s);
     }
 
     /// A straight, level, uncanted track along +x from the origin, with the given rail spacing,
@@ -422,19 +522,23 @@ impl TrackGeometry {
 
     /// Locates the interval [s_i, s_{i+1}] (of positive length) holding s, for s inside the
     /// track. Returns (i, u ∈ [0, 1], h).
+    #[inline(always)]
     fn locate(&self, s: f64) -> (usize, f64, f64) {
         let last = self.s.len() - 1;
-        let k = self.s.partition_point(|&x| x <= s);
+        let k = self.index.partition_point(&self.s, s);
         let i = k.saturating_sub(1).min(last - 1);
-        let h = self.s[i + 1] - self.s[i];
-        let u = ((s - self.s[i]) / h).clamp(0.0, 1.0);
+        let w = &self.s[i..i + 2];
+        let h = w[1] - w[0];
+        let u = ((s - w[0]) / h).clamp(0.0, 1.0);
         (i, u, h)
     }
 
     /// Interpolated design state of rail r at s. The frame rates dn/ds, db/ds (chord
     /// estimates, used only to apply irregularities) are computed when `frame_rates` is set and
-    /// are zero otherwise.
-    fn rail_eval(&self, r: usize, s: f64, frame_rates: bool) -> RailEval {
+    /// are zero otherwise; d²P/ds² is computed when `D2` is set and is zero otherwise (the
+    /// frame queries do not need it). The other values do not depend on either switch.
+    #[inline(always)]
+    fn rail_eval<const D2: bool>(&self, r: usize, s: f64, frame_rates: bool) -> RailEval {
         let rs = &self.rails[r];
         let last = rs.len() - 1;
         if s <= self.s[0] || s >= self.s[last] {
@@ -450,7 +554,8 @@ impl TrackGeometry {
             };
         }
         let (i, u, h) = self.locate(s);
-        let (a, b) = (&rs[i], &rs[i + 1]);
+        let ab = &rs[i..i + 2];
+        let (a, b) = (&ab[0], &ab[1]);
         let (u2, u3) = (u * u, u * u * u);
         let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
         let h10 = u3 - 2.0 * u2 + u;
@@ -460,13 +565,16 @@ impl TrackGeometry {
         let d1 = (a.pos * (6.0 * u2 - 6.0 * u) + b.pos * (-6.0 * u2 + 6.0 * u)) / h
             + a.deriv * (3.0 * u2 - 4.0 * u + 1.0)
             + b.deriv * (3.0 * u2 - 2.0 * u);
-        let d2 = (a.pos * (12.0 * u - 6.0) + b.pos * (-12.0 * u + 6.0)) / (h * h)
-            + (a.deriv * (6.0 * u - 4.0) + b.deriv * (6.0 * u - 2.0)) / h;
+        let d2 = if D2 {
+            (a.pos * (12.0 * u - 6.0) + b.pos * (-12.0 * u + 6.0)) / (h * h)
+                + (a.deriv * (6.0 * u - 4.0) + b.deriv * (6.0 * u - 2.0)) / h
+        } else {
+            V3::zeros()
+        };
         let n = a.n * (1.0 - u) + b.n * u;
         let (dn, db) = if frame_rates {
-            let ba = unit_or(a.deriv, V3::x()).cross(&a.n);
-            let bb = unit_or(b.deriv, V3::x()).cross(&b.n);
-            ((b.n - a.n) / h, (bb - ba) / h)
+            // (b.n − a.n)/h and (b_b − b_a)/h, precomputed by `finish`.
+            (a.dn, a.db)
         } else {
             (V3::zeros(), V3::zeros())
         };
@@ -481,17 +589,22 @@ impl TrackGeometry {
     }
 
     /// State of rail r at s including irregularities, as (position, dP/ds, d²P/ds², lateral
-    /// estimate).
-    fn effective_eval(&self, r: usize, s: f64) -> (V3, V3, V3, V3) {
-        let e = self.rail_eval(r, s, self.irregularities.is_some());
+    /// estimate). d²P/ds² only when `D2` is set (zero otherwise).
+    #[inline(always)]
+    fn effective_eval<const D2: bool>(&self, r: usize, s: f64) -> (V3, V3, V3, V3) {
+        let e = self.rail_eval::<D2>(r, s, self.irregularities.is_some());
         match &self.irregularities {
             None => (e.p, e.d1, e.d2, e.n),
             Some(irr) => {
                 let f = frame_from(s, e.p, e.d1, e.n);
-                let (v, l) = irr.eval(r, s);
+                let (v, l) = irr.eval::<D2>(r, s);
                 let p = e.p + f.n * l[0] + f.b * v[0];
                 let d1 = e.d1 + f.n * l[1] + f.b * v[1] + e.dn * l[0] + e.db * v[0];
-                let d2 = e.d2 + f.n * l[2] + f.b * v[2];
+                let d2 = if D2 {
+                    e.d2 + f.n * l[2] + f.b * v[2]
+                } else {
+                    V3::zeros()
+                };
                 (p, d1, d2, f.n)
             }
         }
@@ -500,21 +613,21 @@ impl TrackGeometry {
     /// The pose of rail `rail` (0 left, 1 right) at centreline arc length `s`, including the
     /// irregularities if applied.
     pub fn rail_frame(&self, rail: u32, s: f64) -> RailFrame {
-        let (p, d1, _, n) = self.effective_eval(rail_index(rail), s);
+        let (p, d1, _, n) = self.effective_eval::<false>(rail_index(rail), s);
         frame_from(s, p, d1, n)
     }
 
     /// The design pose of rail `rail` (0 left, 1 right) at `s`, without irregularities.
     pub fn design_rail_frame(&self, rail: u32, s: f64) -> RailFrame {
-        let e = self.rail_eval(rail_index(rail), s, false);
+        let e = self.rail_eval::<false>(rail_index(rail), s, false);
         frame_from(s, e.p, e.d1, e.n)
     }
 
     /// The design pose of the track centreline at `s`: the midpoint of the two design rails,
     /// its tangent, n along the (canted) line from the right to the left rail, b = t × n.
     pub fn centreline_frame(&self, s: f64) -> RailFrame {
-        let l = self.rail_eval(0, s, false);
-        let r = self.rail_eval(1, s, false);
+        let l = self.rail_eval::<false>(0, s, false);
+        let r = self.rail_eval::<false>(1, s, false);
         frame_from(s, (l.p + r.p) * 0.5, (l.d1 + r.d1) * 0.5, l.p - r.p)
     }
 
@@ -619,7 +732,7 @@ impl TrackGeometry {
         let mut converged = false;
         let mut residual = f64::NAN;
         for _ in 0..50 {
-            let (pos, d1, d2, _) = self.effective_eval(r, s);
+            let (pos, d1, d2, _) = self.effective_eval::<true>(r, s);
             let speed = d1.norm();
             let t = d1 / speed;
             let d = p - pos;
@@ -638,7 +751,7 @@ impl TrackGeometry {
                 break;
             }
         }
-        let (pos, d1, _, n) = self.effective_eval(r, s);
+        let (pos, d1, _, n) = self.effective_eval::<false>(r, s);
         let fr = frame_from(s, pos, d1, n);
         let d = p - pos;
         (
@@ -863,6 +976,7 @@ impl TrackGeometry {
             gauge,
             rail_inclination: inclination,
             irregularities: None,
+            index: SampleIndex::default(),
         };
         // Tolerance for unit/orthogonal vectors: 1e-6, well above the ~1e-16 of written
         // values and of any table printed with 8 or more significant digits.
@@ -915,6 +1029,8 @@ impl TrackGeometry {
                     deriv: t, // speed applied below
                     n,
                     sigma: v[o],
+                    dn: V3::zeros(),
+                    db: V3::zeros(),
                 });
             }
             let spacing = (pos[0] - pos[1]).norm();
@@ -971,6 +1087,259 @@ impl TrackGeometry {
             }
             start = end + 1;
         }
+        g.finish();
         Ok(g)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The fast paths of the frame queries (sample index, chord frame rates and irregularity
+    //! slopes computed once, one segment search for both profiles of a rail, no d²P/ds²
+    //! where it is not used) against the formulas they replace, bit for bit.
+
+    use super::*;
+    use crate::irregularities::Interpolation;
+    use crate::layout::{ElementConfig, StartPose};
+
+    /// `locate` as it was: binary search over all samples.
+    fn ref_locate(g: &TrackGeometry, s: f64) -> (usize, f64, f64) {
+        let last = g.s.len() - 1;
+        let k = g.s.partition_point(|&x| x <= s);
+        let i = k.saturating_sub(1).min(last - 1);
+        let h = g.s[i + 1] - g.s[i];
+        let u = ((s - g.s[i]) / h).clamp(0.0, 1.0);
+        (i, u, h)
+    }
+
+    /// `rail_eval` as it was (chord frame rates recomputed, d²P/ds² always).
+    fn ref_rail_eval(g: &TrackGeometry, r: usize, s: f64, frame_rates: bool) -> RailEval {
+        let rs = &g.rails[r];
+        let last = rs.len() - 1;
+        if s <= g.s[0] || s >= g.s[last] {
+            let k = if s <= g.s[0] { 0 } else { last };
+            let a = &rs[k];
+            return RailEval {
+                p: a.pos + a.deriv * (s - g.s[k]),
+                d1: a.deriv,
+                d2: V3::zeros(),
+                n: a.n,
+                dn: V3::zeros(),
+                db: V3::zeros(),
+            };
+        }
+        let (i, u, h) = ref_locate(g, s);
+        let (a, b) = (&rs[i], &rs[i + 1]);
+        let (u2, u3) = (u * u, u * u * u);
+        let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
+        let h10 = u3 - 2.0 * u2 + u;
+        let h01 = -2.0 * u3 + 3.0 * u2;
+        let h11 = u3 - u2;
+        let p = a.pos * h00 + a.deriv * (h * h10) + b.pos * h01 + b.deriv * (h * h11);
+        let d1 = (a.pos * (6.0 * u2 - 6.0 * u) + b.pos * (-6.0 * u2 + 6.0 * u)) / h
+            + a.deriv * (3.0 * u2 - 4.0 * u + 1.0)
+            + b.deriv * (3.0 * u2 - 2.0 * u);
+        let d2 = (a.pos * (12.0 * u - 6.0) + b.pos * (-12.0 * u + 6.0)) / (h * h)
+            + (a.deriv * (6.0 * u - 4.0) + b.deriv * (6.0 * u - 2.0)) / h;
+        let n = a.n * (1.0 - u) + b.n * u;
+        let (dn, db) = if frame_rates {
+            let ba = unit_or(a.deriv, V3::x()).cross(&a.n);
+            let bb = unit_or(b.deriv, V3::x()).cross(&b.n);
+            ((b.n - a.n) / h, (bb - ba) / h)
+        } else {
+            (V3::zeros(), V3::zeros())
+        };
+        RailEval {
+            p,
+            d1,
+            d2,
+            n,
+            dn,
+            db,
+        }
+    }
+
+    /// `effective_eval` as it was (each irregularity profile evaluated on its own, by the
+    /// formulas as they were).
+    fn ref_effective_eval(g: &TrackGeometry, r: usize, s: f64) -> (V3, V3, V3, V3) {
+        let e = ref_rail_eval(g, r, s, g.irregularities.is_some());
+        match &g.irregularities {
+            None => (e.p, e.d1, e.d2, e.n),
+            Some(irr) => {
+                let f = frame_from(s, e.p, e.d1, e.n);
+                let rail = r as u32;
+                let (v, l) = (
+                    irr.profile(rail, 0).reference_eval(s),
+                    irr.profile(rail, 1).reference_eval(s),
+                );
+                let p = e.p + f.n * l[0] + f.b * v[0];
+                let d1 = e.d1 + f.n * l[1] + f.b * v[1] + e.dn * l[0] + e.db * v[0];
+                let d2 = e.d2 + f.n * l[2] + f.b * v[2];
+                (p, d1, d2, f.n)
+            }
+        }
+    }
+
+    fn bits(v: &V3) -> [u64; 3] {
+        [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()]
+    }
+
+    fn frame_bits(f: &RailFrame) -> [[u64; 3]; 4] {
+        [bits(&f.position), bits(&f.t), bits(&f.n), bits(&f.b)]
+    }
+
+    /// A curved, canted layout: cant ramps on the clothoids (rail tangent kinks at their ends),
+    /// elements whose lengths are not multiples of the sample spacing (different uniform steps
+    /// per element) and a 0.05 m element (the index then caps its cell count at 4 per sample,
+    /// so a cell holds several samples near it), every boundary stored twice.
+    fn curved_canted(sample_spacing_m: f64) -> TrackGeometry {
+        let layout = LayoutConfig {
+            rail_spacing_m: 1.5,
+            gauge_m: Some(1.435),
+            rail_inclination: 0.025,
+            sample_spacing_m,
+            start: StartPose::default(),
+            elements: vec![
+                ElementConfig::Straight {
+                    length_m: 30.3,
+                    cant_m: 0.0,
+                },
+                ElementConfig::Clothoid {
+                    length_m: 47.7,
+                    curvature_end_per_m: 0.004,
+                    cant_end_m: -0.12,
+                },
+                ElementConfig::Circular {
+                    length_m: 0.05,
+                    curvature_per_m: 0.004,
+                    cant_m: -0.12,
+                },
+                ElementConfig::Circular {
+                    length_m: 61.1,
+                    curvature_per_m: 0.004,
+                    cant_m: -0.12,
+                },
+                ElementConfig::Clothoid {
+                    length_m: 40.0,
+                    curvature_end_per_m: -0.002,
+                    cant_end_m: 0.06,
+                },
+                ElementConfig::Straight {
+                    length_m: 21.0,
+                    cant_m: 0.06,
+                },
+            ],
+        };
+        TrackGeometry::from_layout(&layout).expect("valid layout")
+    }
+
+    /// Irregularities on 0.25 m samples over [−1 m, len − 20 m] (so that the track also has
+    /// stretches beyond either end of the profiles), a few mm of smooth waviness.
+    fn irregularities(len: f64, interp: Interpolation) -> Irregularities {
+        let n = ((len - 19.0) / 0.25) as usize;
+        let s: Vec<f64> = (0..n).map(|i| -1.0 + 0.25 * i as f64).collect();
+        let wave = |a: f64, k: f64, ph: f64| -> Vec<f64> {
+            s.iter()
+                .map(|&x| a * (k * x + ph).sin() + 0.3 * a * (2.7 * k * x).cos())
+                .collect()
+        };
+        Irregularities::from_rail_profiles(
+            s.clone(),
+            wave(3e-3, 0.41, 0.1),
+            wave(2e-3, 0.33, 1.2),
+            wave(2.5e-3, 0.47, 2.3),
+            wave(1.5e-3, 0.29, 0.7),
+            interp,
+        )
+        .expect("valid irregularities")
+    }
+
+    /// Query points: every sample exactly, its neighbouring floats, points inside intervals,
+    /// beyond both ends, and ±0.
+    fn probes(g: &TrackGeometry) -> Vec<f64> {
+        let mut out = vec![-5.0, -1e-300, -0.0, 0.0, g.length() + 3.0, f64::INFINITY];
+        out.push(f64::NEG_INFINITY);
+        for w in g.s.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            out.extend([a, a.next_up(), a.next_down(), b.next_down()]);
+            for f in [0.13, 0.5, 0.77] {
+                out.push(a + (b - a) * f);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn sample_index_equals_the_binary_search() {
+        for spacing in [1.0, 0.37, 2.9, 0.01] {
+            let g = curved_canted(spacing);
+            // The layout has duplicated boundary samples (the test would not exercise them
+            // otherwise).
+            assert!(g.s.windows(2).filter(|w| w[0] == w[1]).count() >= 5);
+            for s in probes(&g) {
+                assert_eq!(
+                    g.index.partition_point(&g.s, s),
+                    g.s.partition_point(|&x| x <= s),
+                    "spacing {spacing}, s = {s:e}"
+                );
+                let (i, u, h) = g.locate(s);
+                let (ri, ru, rh) = ref_locate(&g, s);
+                assert_eq!(
+                    (i, u.to_bits(), h.to_bits()),
+                    (ri, ru.to_bits(), rh.to_bits())
+                );
+            }
+            // NaN: the same interval (the first) and the same NaN.
+            let (i, u, _) = g.locate(f64::NAN);
+            assert_eq!((i, u.to_bits()), (0, ref_locate(&g, f64::NAN).1.to_bits()));
+        }
+    }
+
+    #[test]
+    fn frames_are_bit_identical_to_the_reference_formulas() {
+        let dir = tempfile::tempdir().expect("temporary folder");
+        for (spacing, interp, from_table) in [
+            (1.0, Some(Interpolation::Cubic), false),
+            (0.37, Some(Interpolation::Linear), false),
+            (1.0, None, false),
+            // Read back from a Table A.1 file: dP/ds rebuilt from finite differences.
+            (0.37, Some(Interpolation::Cubic), true),
+        ] {
+            let mut g = curved_canted(spacing);
+            if from_table {
+                let path = dir.path().join("table.csv");
+                g.write_table(&path).expect("write table");
+                g = TrackGeometry::read_table(&path).expect("read table");
+            }
+            if let Some(interp) = interp {
+                let irr = irregularities(g.length(), interp);
+                g = g.with_irregularities(irr);
+            }
+            for s in probes(&g) {
+                for rail in 0..2u32 {
+                    let r = rail as usize;
+                    let (p, d1, _, n) = ref_effective_eval(&g, r, s);
+                    let want = frame_from(s, p, d1, n);
+                    let got = g.rail_frame(rail, s);
+                    assert_eq!(
+                        frame_bits(&got),
+                        frame_bits(&want),
+                        "rail {rail}, s = {s:e}, spacing {spacing}, {interp:?}"
+                    );
+                    assert_eq!(got.s.to_bits(), s.to_bits());
+                    // The projection's state, with d²P/ds².
+                    let a = g.effective_eval::<true>(r, s);
+                    let b = ref_effective_eval(&g, r, s);
+                    for (x, y) in [(a.0, b.0), (a.1, b.1), (a.2, b.2), (a.3, b.3)] {
+                        assert_eq!(bits(&x), bits(&y), "rail {rail}, s = {s:e}");
+                    }
+                    let e = ref_rail_eval(&g, r, s, false);
+                    assert_eq!(
+                        frame_bits(&g.design_rail_frame(rail, s)),
+                        frame_bits(&frame_from(s, e.p, e.d1, e.n))
+                    );
+                }
+            }
+        }
     }
 }

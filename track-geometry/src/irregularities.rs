@@ -40,7 +40,7 @@ pub enum Interpolation {
 /// One sampled profile y(s) with its interpolant. Outside the sampled range the end values are
 /// held (zero slope).
 #[derive(Debug, Clone, PartialEq)]
-struct Profile {
+pub(crate) struct Profile {
     x: Vec<f64>,
     y: Vec<f64>,
     /// Spline second derivatives (all zero for linear interpolation).
@@ -49,6 +49,9 @@ struct Profile {
     /// found from `(s − s_0)/Δs` and a local check instead of a binary search over the
     /// samples (25 000 for 1 km at 4 cm). Either way it is the same interval.
     inv_step: Option<f64>,
+    /// `(y_{i+1} − y_i)/(x_{i+1} − x_i)` of each interval (the chord slope the derivative
+    /// uses), computed once; one shorter than `x`.
+    slope: Vec<f64>,
 }
 
 impl Profile {
@@ -75,10 +78,20 @@ impl Profile {
             }
         }
         let inv_step = uniform_inverse_step(&x);
-        Profile { x, y, m, inv_step }
+        let slope = (0..n.saturating_sub(1))
+            .map(|i| (y[i + 1] - y[i]) / (x[i + 1] - x[i]))
+            .collect();
+        Profile {
+            x,
+            y,
+            m,
+            inv_step,
+            slope,
+        }
     }
 
     /// The index `i ≤ n − 2` with `x_i ≤ s < x_{i+1}` (for `x_0 < s < x_{n−1}`).
+    #[inline(always)]
     fn interval(&self, s: f64) -> usize {
         let n = self.x.len();
         let Some(inv) = self.inv_step else {
@@ -97,8 +110,24 @@ impl Profile {
         i
     }
 
-    /// [value, first derivative, second derivative] at s.
-    fn eval(&self, s: f64) -> [f64; 3] {
+    /// Where s lies: `Err(k)` at or beyond an end sample k (the value held there), `Ok(i)`
+    /// inside interval i ([`Self::interval`]).
+    #[inline(always)]
+    fn segment(&self, s: f64) -> Result<usize, usize> {
+        let n = self.x.len();
+        if s <= self.x[0] {
+            return Err(0);
+        }
+        if s >= self.x[n - 1] {
+            return Err(n - 1);
+        }
+        Ok(self.interval(s))
+    }
+
+    /// [`Self::eval`] as it was written before the chord slopes were stored and the segment
+    /// shared between profiles: the reference of the bit-identity tests.
+    #[cfg(test)]
+    pub(crate) fn reference_eval(&self, s: f64) -> [f64; 3] {
         let n = self.x.len();
         if s <= self.x[0] {
             return [self.y[0], 0.0, 0.0];
@@ -118,6 +147,66 @@ impl Profile {
         let d2 = a * mi + b * mj;
         [val, d1, d2]
     }
+
+    /// [value, first derivative, second derivative] at s.
+    fn eval(&self, s: f64) -> [f64; 3] {
+        self.eval_in::<true>(self.segment(s), s)
+    }
+
+    /// [`Self::eval`] with the segment of s given (from [`Self::segment`] of this profile or of
+    /// one on the same samples); the second derivative only when `D2` is set (zero otherwise).
+    ///
+    /// Natural cubic spline on the interval [x_i, x_j], j = i + 1, with a = (x_j − s)/h,
+    /// b = 1 − a: value a y_i + b y_j + ((a³ − a) M_i + (b³ − b) M_j) h²/6, derivative
+    /// (y_j − y_i)/h − (3a² − 1) h M_i/6 + (3b² − 1) h M_j/6, second derivative a M_i + b M_j.
+    #[inline(always)]
+    fn eval_in<const D2: bool>(&self, seg: Result<usize, usize>, s: f64) -> [f64; 3] {
+        let i = match seg {
+            Ok(i) => i,
+            Err(k) => return [self.y[k], 0.0, 0.0],
+        };
+        let (x, y, m) = (&self.x[i..i + 2], &self.y[i..i + 2], &self.m[i..i + 2]);
+        let h = x[1] - x[0];
+        let a = (x[1] - s) / h;
+        let b = 1.0 - a;
+        let (mi, mj) = (m[0], m[1]);
+        let (yi, yj) = (y[0], y[1]);
+        let val = a * yi + b * yj + ((a * a * a - a) * mi + (b * b * b - b) * mj) * h * h / 6.0;
+        let d1 =
+            self.slope[i] - (3.0 * a * a - 1.0) / 6.0 * h * mi + (3.0 * b * b - 1.0) / 6.0 * h * mj;
+        let d2 = if D2 { a * mi + b * mj } else { 0.0 };
+        [val, d1, d2]
+    }
+}
+
+/// `p` evaluated at every `x`, the samples split into contiguous blocks over up to 8 threads
+/// (`std::thread::available_parallelism`).
+///
+/// Each value is the same sequential sum [`SumOfCosines::evaluate`] whichever thread computes
+/// it, so the result is bit-identical to a serial loop and independent of the thread count.
+/// The synthesis costs one `cos` per sample and component (10⁸ for four 500 m profiles on
+/// 2 cm samples with 1000 components, ≈ 1 s on one core).
+fn sample_sum_of_cosines(p: &SumOfCosines, x: &[f64]) -> Vec<f64> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(8));
+    let mut out = vec![0.0; x.len()];
+    // Below ~2e5 cosines a thread costs more than it saves.
+    if threads == 1 || x.len() * p.components().count() < 200_000 {
+        for (o, &xi) in out.iter_mut().zip(x) {
+            *o = p.evaluate(xi);
+        }
+        return out;
+    }
+    let block = x.len().div_ceil(threads);
+    std::thread::scope(|scope| {
+        for (o, xs) in out.chunks_mut(block).zip(x.chunks(block)) {
+            scope.spawn(move || {
+                for (o, &xi) in o.iter_mut().zip(xs) {
+                    *o = p.evaluate(xi);
+                }
+            });
+        }
+    });
+    out
 }
 
 /// `1/Δs` if the samples `x` are uniform to 1e-9 of their mean step, else `None`.
@@ -264,13 +353,30 @@ impl Irregularities {
         &self.profiles[0][0].x
     }
 
+    /// The profile of `rail`, `0` vertical / `1` lateral (the reference formulas of the
+    /// geometry tests).
+    #[cfg(test)]
+    pub(crate) fn profile(&self, rail: u32, which: usize) -> &Profile {
+        &self.profiles[Self::r(rail)][which]
+    }
+
     fn r(rail: u32) -> usize {
         usize::from(rail != 0)
     }
 
-    /// [value, d/ds, d²/ds²] of the vertical and lateral irregularity of rail r at s.
-    pub(crate) fn eval(&self, r: usize, s: f64) -> ([f64; 3], [f64; 3]) {
-        (self.profiles[r][0].eval(s), self.profiles[r][1].eval(s))
+    /// [value, d/ds, d²/ds²] of the vertical and lateral irregularity of rail r at s (the
+    /// second derivatives only when `D2` is set, zero otherwise). All profiles share the
+    /// samples (they are built only by [`Self::from_rail_profiles`]), so s is located once.
+    #[inline(always)]
+    pub(crate) fn eval<const D2: bool>(&self, r: usize, s: f64) -> ([f64; 3], [f64; 3]) {
+        let [v, l] = &self.profiles[r];
+        debug_assert_eq!(
+            v.x.len(),
+            l.x.len(),
+            "irregularity profiles on different samples"
+        );
+        let seg = v.segment(s);
+        (v.eval_in::<D2>(seg, s), l.eval_in::<D2>(seg, s))
     }
 
     /// Vertical irregularity of `rail` (0 left, 1 right) at s \[m\], along b, positive up.
@@ -462,7 +568,7 @@ impl Irregularities {
                 }
             })
             .collect();
-        let sample = |p: &SumOfCosines| -> Vec<f64> { s.iter().map(|&x| p.evaluate(x)).collect() };
+        let sample = |p: &SumOfCosines| sample_sum_of_cosines(p, &s);
         let zeros = vec![0.0; n];
         match cfg.spectrum {
             SpectrumKind::OreB176 => {
@@ -700,5 +806,61 @@ mod tests {
         let q = Profile::new(xn.clone(), y, Interpolation::Linear);
         assert!(q.inv_step.is_none());
         assert_eq!(q.interval(0.29), by_search(&xn, 0.29));
+    }
+
+    /// The threaded sampling of a sum of cosines gives the bits of the serial evaluation.
+    #[test]
+    fn threaded_sampling_is_bit_identical() {
+        let sp = Spectrum::OreB176 {
+            level: OreLevel::Low,
+            component: OreComponent::Vertical,
+        };
+        let mut rng = ChaCha20Rng::seed_from_u64(7);
+        let p = SumOfCosines::synthesise(&sp, 3.0, 25.0, 400, &mut rng).expect("valid band");
+        let x: Vec<f64> = (0..=3001).map(|i| i as f64 * 0.0173).collect();
+        let serial: Vec<u64> = x.iter().map(|&v| p.evaluate(v).to_bits()).collect();
+        let threaded: Vec<u64> = sample_sum_of_cosines(&p, &x)
+            .iter()
+            .map(|v| v.to_bits())
+            .collect();
+        assert_eq!(threaded, serial);
+    }
+
+    /// `Irregularities::eval` (one located segment for both profiles of a rail; second
+    /// derivatives on request) gives the bits of each profile evaluated on its own, at, next
+    /// to and between samples and beyond both ends.
+    #[test]
+    fn shared_segment_eval_is_bit_identical() {
+        let x: Vec<f64> = (0..=400).map(|i| 3.0 + i as f64 * 0.04).collect();
+        let f = |k: f64| -> Vec<f64> { x.iter().map(|v| (v * k).sin() * 1e-3).collect() };
+        for interp in [Interpolation::Cubic, Interpolation::Linear] {
+            let irr = Irregularities::from_rail_profiles(
+                x.clone(),
+                f(0.7),
+                f(1.3),
+                f(0.9),
+                f(2.1),
+                interp,
+            )
+            .expect("valid profiles");
+            let mut probes = vec![0.0, 2.9, 100.0, x[0], x[400]];
+            for w in x.windows(2) {
+                probes.extend([w[0].next_up(), w[0].next_down(), 0.6 * w[0] + 0.4 * w[1]]);
+            }
+            for s in probes {
+                for r in 0..2 {
+                    let want = (
+                        irr.profiles[r][0].reference_eval(s),
+                        irr.profiles[r][1].reference_eval(s),
+                    );
+                    let bits = |v: [f64; 3]| v.map(f64::to_bits);
+                    let (v, l) = irr.eval::<true>(r, s);
+                    assert_eq!((bits(v), bits(l)), (bits(want.0), bits(want.1)));
+                    let (v, l) = irr.eval::<false>(r, s);
+                    let no_d2 = |w: [f64; 3]| bits([w[0], w[1], 0.0]);
+                    assert_eq!((bits(v), bits(l)), (no_d2(want.0), no_d2(want.1)));
+                }
+            }
+        }
     }
 }

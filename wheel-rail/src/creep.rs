@@ -92,30 +92,57 @@ fn inv_c_at_nu(v: [f64; 3], nu: f64) -> f64 {
     l0 / v[0] + l1 / v[1] + l2 / v[2]
 }
 
-impl KalkerCoefficients {
-    /// Coefficients for semi-axes `a` (rolling) and `b` (lateral) and Poisson ratio ν ∈ [0, 0.5]:
-    /// 1/C quadratic in ν, then linear in `g = min(a/b, b/a)` between table rows (CONTACT's
-    /// scheme). `g` is clamped to [0.1, 1] (the table's range).
-    pub fn new(a: f64, b: f64, nu: f64) -> Self {
+/// Kalker's table at one Poisson ratio: `1/C` of every row and coefficient (the ν
+/// interpolation done once, e.g. per contact model; `coefficients` then only interpolates in
+/// the axis ratio).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KalkerTable {
+    /// `1/C` at ν for each row of [`KALKER_TABLE`] and each of C11, C22, C23, C33.
+    inv: [[f64; 4]; 19],
+}
+
+impl KalkerTable {
+    /// The table at Poisson ratio ν ∈ [0, 0.5]: `1/C` quadratic in ν through the printed
+    /// columns (CONTACT's scheme).
+    pub fn at_poisson(nu: f64) -> Self {
+        let mut inv = [[0.0; 4]; 19];
+        for (row, out) in KALKER_TABLE.iter().zip(inv.iter_mut()) {
+            for j in 0..4 {
+                out[j] = inv_c_at_nu(row[j], nu);
+            }
+        }
+        KalkerTable { inv }
+    }
+
+    /// Coefficients for semi-axes `a` (rolling) and `b` (lateral): `1/C` linear in
+    /// `g = min(a/b, b/a)` between table rows, `g` clamped to [0.1, 1] (the table's range).
+    pub fn coefficients(&self, a: f64, b: f64) -> KalkerCoefficients {
         let le1 = a <= b;
         let g = if le1 { a / b } else { b / a }.clamp(0.1, 1.0);
-        let pos = (g - 0.1) / 0.1;
+        let pos = (g - KALKER_G[0]) / 0.1;
         let i0 = (pos.floor() as usize).min(8);
         let t = (pos - i0 as f64).clamp(0.0, 1.0);
         let (r0, r1) = (kalker_row(le1, i0), kalker_row(le1, i0 + 1));
         let mut c = [0.0; 4];
         for j in 0..4 {
-            let inv0 = inv_c_at_nu(KALKER_TABLE[r0][j], nu);
-            let inv1 = inv_c_at_nu(KALKER_TABLE[r1][j], nu);
-            c[j] = 1.0 / ((1.0 - t) * inv0 + t * inv1);
+            c[j] = 1.0 / ((1.0 - t) * self.inv[r0][j] + t * self.inv[r1][j]);
         }
-        let _ = KALKER_G;
         KalkerCoefficients {
             c11: c[0],
             c22: c[1],
             c23: c[2],
             c33: c[3],
         }
+    }
+}
+
+impl KalkerCoefficients {
+    /// Coefficients for semi-axes `a` (rolling) and `b` (lateral) and Poisson ratio ν ∈ [0, 0.5]:
+    /// 1/C quadratic in ν, then linear in `g = min(a/b, b/a)` between table rows (CONTACT's
+    /// scheme). `g` is clamped to [0.1, 1] (the table's range). For many evaluations at one ν,
+    /// build a [`KalkerTable`] once.
+    pub fn new(a: f64, b: f64, nu: f64) -> Self {
+        KalkerTable::at_poisson(nu).coefficients(a, b)
     }
 }
 
@@ -224,7 +251,7 @@ pub fn creep_forces(model: &CreepModel, p: &PatchMechanics, c: &Creepage) -> Cre
             friction_limit_ratio,
             friction_decay_s_per_m,
         } => {
-            let w = p.speed * (c.longitudinal.hypot(c.lateral));
+            let w = p.speed * (crate::norm2(c.longitudinal, c.lateral));
             let mu = p.friction
                 * ((1.0 - friction_limit_ratio) * (-friction_decay_s_per_m * w).exp()
                     + friction_limit_ratio);
@@ -237,7 +264,7 @@ pub fn creep_forces(model: &CreepModel, p: &PatchMechanics, c: &Creepage) -> Cre
 /// `F' = μN(β − β²/3 + β³/27)` for β ≤ 3, else `μN`; Fx, Fy (and Mz) are scaled by `F'/F`.
 pub fn shen_hedrick_elkins(p: &PatchMechanics, c: &Creepage) -> CreepForces {
     let lin = kalker_linear(p, c);
-    let f = lin.fx.hypot(lin.fy);
+    let f = crate::norm2(lin.fx, lin.fy);
     let limit = p.friction * p.normal_force;
     if f <= 0.0 || limit <= 0.0 {
         return CreepForces::default();
@@ -276,7 +303,7 @@ pub fn polach(p: &PatchMechanics, c: &Creepage, ka: f64, ks: f64, mu: f64) -> Cr
     let g = p.shear_modulus;
     let k = &p.kalker;
     let (sx, sy, phi) = (c.longitudinal, c.lateral, c.spin);
-    let s = sx.hypot(sy);
+    let s = crate::norm2(sx, sy);
     let mut fx = 0.0;
     let mut fy = 0.0;
     let qmu = q * mu;
@@ -293,7 +320,7 @@ pub fn polach(p: &PatchMechanics, c: &Creepage, ka: f64, ks: f64, mu: f64) -> Cr
         } else {
             sy
         };
-        let sc = sx.hypot(syc);
+        let sc = crate::norm2(sx, syc);
         if sc > 0.0 {
             let k_s = 1.0 + 6.3 * (1.0 - (-a / b).exp());
             let eps_m = 8.0 / 3.0 * g * b * (a * b).sqrt() * k.c23 * sc / (qmu * k_s);
@@ -303,14 +330,14 @@ pub fn polach(p: &PatchMechanics, c: &Creepage, ka: f64, ks: f64, mu: f64) -> Cr
             let em2 = eps_m * eps_m;
             let delta = (em2 - 1.0) / (em2 + 1.0);
             let k_m = eps_m.abs() * (delta.powi(3) / 3.0 - delta * delta / 2.0 + 1.0 / 6.0)
-                - (1.0 - delta * delta).max(0.0).powf(1.5) / 3.0;
+                - crate::pow_1_5((1.0 - delta * delta).max(0.0)) / 3.0;
             fy += 9.0 / 16.0 * a * qmu * k_m * k_s * phi / sc;
         }
     }
     let lin = kalker_linear(p, c);
-    let flin = lin.fx.hypot(lin.fy);
+    let flin = crate::norm2(lin.fx, lin.fy);
     let scale = if flin > 0.0 {
-        (fx.hypot(fy) / flin).min(1.0)
+        (crate::norm2(fx, fy) / flin).min(1.0)
     } else {
         1.0
     };

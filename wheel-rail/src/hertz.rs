@@ -28,7 +28,10 @@ pub fn elliptic_ke(k: f64) -> (f64, f64) {
     let mut sum = 0.5 * e2; // 2^{-1} c0^2
     let mut pow = 0.5f64;
     for _ in 0..40 {
-        if (a - b).abs() <= 1e-16 * a {
+        // Quadratic convergence: |a − b| goes from ~1e-8·a to the rounding level in one step.
+        // (A tolerance below the unit roundoff, as 1e-16·a was, is missed when a and b end
+        // one ulp apart: the loop then ran ~14 times instead of 5–6.)
+        if (a - b).abs() <= 4.0 * f64::EPSILON * a {
             break;
         }
         let c = 0.5 * (a - b);
@@ -122,11 +125,12 @@ pub struct HertzShape {
     pub k_hertz: f64,
     /// Axis ratio minor/major `k`.
     pub k: f64,
-    /// Angle θ with `cos θ = |B−A|/(A+B)` [rad].
-    pub theta: f64,
-    /// Hertz coefficients `m, n, r` of `a,b = (m,n)[3N/(4E*(A+B))]^{1/3}` (m ≥ n, m along the
-    /// smaller curvature) and `δ = r[9N²(A+B)/(16E*²)]^{1/3}`.
-    pub mnr: [f64; 3],
+    /// Relative curvatures `(A, B)` [1/m] and combined modulus `E*` [Pa] the shape was solved
+    /// for (kept for [`Self::theta`] and [`Self::mnr`], which the force path does not need).
+    curv: [f64; 2],
+    e_star: f64,
+    /// Normal approach at unit load `δ1` [m·N^{-2/3}].
+    delta1: f64,
 }
 
 /// A Hertz solution at a given load.
@@ -174,17 +178,35 @@ impl HertzShape {
         } else {
             (major, minor)
         };
-        let c_ab = (3.0 / (4.0 * e_star * sum)).cbrt();
-        let c_d = (9.0 * sum / (16.0 * e_star * e_star)).cbrt();
-        let cos_t = ((curv_b - curv_a).abs() / sum).min(1.0);
         HertzShape {
             a1,
             b1,
-            k_hertz: delta1.powf(-1.5),
+            k_hertz: 1.0 / crate::pow_1_5(delta1),
             k,
-            theta: cos_t.acos(),
-            mnr: [major / c_ab, minor / c_ab, delta1 / c_d],
+            curv: [curv_a, curv_b],
+            e_star,
+            delta1,
         }
+    }
+
+    /// Angle θ with `cos θ = |B−A|/(A+B)` [rad] (the argument of the classical Hertz tables).
+    pub fn theta(&self) -> f64 {
+        let [curv_a, curv_b] = self.curv;
+        ((curv_b - curv_a).abs() / (curv_a + curv_b))
+            .min(1.0)
+            .acos()
+    }
+
+    /// Hertz coefficients `[m, n, r]` of `a,b = (m,n)[3N/(4E*(A+B))]^{1/3}` (m ≥ n, m along
+    /// the smaller curvature) and `δ = r[9N²(A+B)/(16E*²)]^{1/3}` (Johnson, *Contact Mechanics*,
+    /// §4.2).
+    pub fn mnr(&self) -> [f64; 3] {
+        let sum = self.curv[0] + self.curv[1];
+        let e_star = self.e_star;
+        let c_ab = (3.0 / (4.0 * e_star * sum)).cbrt();
+        let c_d = (9.0 * sum / (16.0 * e_star * e_star)).cbrt();
+        let (major, minor) = (self.a1.max(self.b1), self.a1.min(self.b1));
+        [major / c_ab, minor / c_ab, self.delta1 / c_d]
     }
 
     /// Solution for a given normal force `N` [N] (> 0).

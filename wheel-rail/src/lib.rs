@@ -27,7 +27,7 @@ pub mod tool;
 mod track;
 
 pub use config::ContactModelConfig;
-pub use creep::{CreepForces, CreepModel, Creepage, KalkerCoefficients};
+pub use creep::{CreepForces, CreepModel, Creepage, KalkerCoefficients, KalkerTable};
 pub use error::ContactError;
 pub use hertz::HertzShape;
 pub use model::{
@@ -35,3 +35,16 @@ pub use model::{
     WheelGeometry, WheelsetContactModel, WheelsetContactResult, WheelsetState,
 };
 pub use profile::{RailProfile, WheelProfile};
+
+/// `x^1.5` for `x ≥ 0` as `x·√x` (a square root instead of `powf`; within an ulp or two of it).
+#[inline]
+pub(crate) fn pow_1_5(x: f64) -> f64 {
+    x * x.sqrt()
+}
+
+/// `√(x² + y²)` without `hypot`'s overflow guard (creepages and forces here are far from
+/// 1e±150; a square root instead of a libm call).
+#[inline]
+pub(crate) fn norm2(x: f64, y: f64) -> f64 {
+    (x * x + y * y).sqrt()
+}

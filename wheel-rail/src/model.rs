@@ -34,7 +34,8 @@
 //!    benchmarks), so the results are bit-identical (tests/search.rs), for any yaw, roll, rail
 //!    offset and tilt. The wheel profile values at the grid points are tabulated.
 //! 4. Each bracketed minimum is refined by a safeguarded Newton iteration on `g'(S) = 0`
-//!    inside its bracket (exact spline derivatives), converging to ~1e-12 m. The lowest is the
+//!    inside its bracket (exact spline derivatives), from the bracket's midpoint, to within
+//!    ~1e-9 m of the root (`NEWTON_TOL`). The lowest is the
 //!    primary contact; the lowest other minimum at least `search.min_separation` away is the
 //!    second candidate (tread + flange two-point contact).
 //! 5. Slot: with two candidates the one nearer the flange is the flange patch; a single one is
@@ -64,9 +65,7 @@
 //! from the profile curvatures in the section (convex positive, concave negative), both bounded
 //! below by `MIN_CURVATURE_RATIO` times the other (near-conformal contact is outside Hertz).
 
-use crate::creep::{
-    creep_forces, CreepForces, CreepModel, Creepage, KalkerCoefficients, PatchMechanics,
-};
+use crate::creep::{creep_forces, CreepForces, CreepModel, Creepage, KalkerTable, PatchMechanics};
 use crate::error::ContactError;
 use crate::hertz::{combined_modulus, lankarani_nikravesh, HertzShape};
 use crate::profile::{RailProfile, WheelProfile};
@@ -181,6 +180,8 @@ pub struct ContactGeometry {
     pub gap: f64,
     /// Contact angle γ [rad] (positive: normal leaning towards the track centre).
     pub contact_angle: f64,
+    /// `cos γ` (from the rail slope m: `1/√(1 + m²)`, without a trigonometric call).
+    pub cos_contact_angle: f64,
     /// Rolling radius r0 + F(S) [m].
     pub rolling_radius: f64,
     /// Relative curvature in the rolling direction A [1/m].
@@ -284,8 +285,11 @@ pub struct WheelsetContactModel {
     pub wheel: WheelProfile,
     /// Rail profile as laid (both rails, mirrored for the right one).
     pub rail: RailProfile,
-    /// Parameters.
+    /// Parameters. The search grid (`grid_step`) and the Poisson ratio are baked into the
+    /// precomputed search and Kalker tables by [`Self::new`]: to change them, build a new model.
     pub params: ContactParams,
+    /// Kalker's table at `params.poisson_ratio`.
+    kalker: KalkerTable,
     /// Search range on the wheel profile and the grid count.
     s_lo: f64,
     grid_n: usize,
@@ -489,6 +493,12 @@ struct GapEval {
 
 const MAX_MINIMA: usize = 8;
 
+/// Newton step below which the refinement of a minimum stops [m] (after taking the step):
+/// the contact point is then within ~1e-9 m of the root of `g'`, three orders below the
+/// vehicle integrator's 1e-6 m error tolerance, and the rolling radius within `|F'|·1e-9`
+/// ≈ 3e-11 m (`WheelsetContactModel::refine`).
+const NEWTON_TOL: f64 = 1e-9;
+
 /// The conformal-valley correction of one candidate (`WheelsetContactModel::conformal_blend`).
 #[derive(Clone, Copy, Debug)]
 struct Blend {
@@ -572,8 +582,9 @@ fn span(c: f64, a: f64, b: f64) -> (f64, f64) {
 /// curvatures in the rail section, convex positive).
 #[inline]
 fn lateral_curvature(e: &GapEval) -> f64 {
-    let kr = -e.rail_curv / (1.0 + e.rail_slope * e.rail_slope).powf(1.5);
-    let kw = e.dl.signum() * (e.dl * e.ddv - e.dv * e.ddl) / (e.dl * e.dl + e.dv * e.dv).powf(1.5);
+    let kr = -e.rail_curv / crate::pow_1_5(1.0 + e.rail_slope * e.rail_slope);
+    let kw =
+        e.dl.signum() * (e.dl * e.ddv - e.dv * e.ddl) / crate::pow_1_5(e.dl * e.dl + e.dv * e.dv);
     0.5 * (kr + kw)
 }
 
@@ -663,6 +674,7 @@ impl WheelsetContactModel {
         let grid_h = (s_hi - s_lo) / grid_n as f64;
         let search = SearchTables::build(&wheel, &rail, s_lo, grid_h, grid_n);
         let detect_stride = ((DETECT_STEP / grid_h).round() as usize).max(1);
+        let kalker = KalkerTable::at_poisson(params.poisson_ratio);
         Ok(WheelsetContactModel {
             wheel,
             rail,
@@ -672,6 +684,7 @@ impl WheelsetContactModel {
             grid_h,
             detect_stride,
             search,
+            kalker,
         })
     }
 
@@ -970,8 +983,16 @@ impl WheelsetContactModel {
         })
     }
 
-    /// Safeguarded Newton on g'(S) = 0 inside [lo, hi], from s0.
-    fn refine(&self, w: &WheelSetup, s0: f64, lo: f64, hi: f64) -> f64 {
+    /// Safeguarded Newton on `g'(S) = 0` inside `[lo, hi]`, from `s0`: the root and the gap
+    /// evaluation there.
+    ///
+    /// Each iterate narrows the bracket of the sign change of `g'`; a Newton step that leaves
+    /// the bracket (or `g'' ≤ 0`) is replaced by bisection. A Newton step shorter than
+    /// [`NEWTON_TOL`] is taken and ends the iteration: the error after it is below the step
+    /// itself (quadratic convergence at a simple root, halving at a double one), so the point
+    /// is within 1e-9 m of the root of `g'` — a gap error `g''·e²/2` below 1e-14 m. Bisection
+    /// steps end it when they are shorter than 1e-12 m.
+    fn refine(&self, w: &WheelSetup, s0: f64, lo: f64, hi: f64) -> (f64, GapEval) {
         let (mut lo, mut hi) = (lo, hi);
         let mut s = s0;
         for _ in 0..30 {
@@ -982,20 +1003,27 @@ impl WheelsetContactModel {
             } else {
                 lo = s;
             }
-            let mut next = if e.ddg > 0.0 {
+            let newton = if e.ddg > 0.0 {
                 s - e.dg / e.ddg
             } else {
                 f64::NAN
             };
-            if !(next > lo && next < hi) {
-                next = 0.5 * (lo + hi);
+            // (Closed bracket for the last step: a converged iterate can sit on a bracket end,
+            // e.g. when the rounded g' there is +1e-17.)
+            if newton >= lo && newton <= hi && (newton - s).abs() < NEWTON_TOL {
+                return (newton, self.gap(w, newton));
             }
+            let next = if newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
             if (next - s).abs() < 1e-12 {
-                return next;
+                return (next, self.gap(w, next));
             }
             s = next;
         }
-        s
+        (s, self.gap(w, s))
     }
 
     /// Contact geometry of one wheel (up to two candidates), for any gap sign.
@@ -1299,9 +1327,9 @@ impl WheelsetContactModel {
         for i in 0..nmin {
             let lo = minima[i].0;
             let hi = (lo + h).min(s_hi);
-            let s = self.refine(&w, 0.5 * (lo + hi), lo, hi);
-            refined_e[i] = self.gap(&w, s);
-            refined[i] = (s, refined_e[i].g);
+            let (s, e) = self.refine(&w, 0.5 * (lo + hi), lo, hi);
+            refined_e[i] = e;
+            refined[i] = (s, e.g);
         }
         let mut i1 = 0;
         for i in 1..nmin {
@@ -1474,7 +1502,9 @@ impl WheelsetContactModel {
     ) -> ContactGeometry {
         let p = &self.params;
         let alpha = e.rail_slope.atan();
-        let (sa, ca) = alpha.sin_cos();
+        // cos and sin of atan(m), algebraically.
+        let ca = 1.0 / (1.0 + e.rail_slope * e.rail_slope).sqrt();
+        let sa = e.rail_slope * ca;
         let normal = sec.n * (-sa) + sec.b * ca;
         let e_y: Vector3<f64> = rotation.column(1).into();
         let c_datum = position + e_y * (sigma * p.datum_half_distance);
@@ -1507,6 +1537,7 @@ impl WheelsetContactModel {
             rail_y: w.sigma * (e.l - w.rail_off),
             gap: e.g,
             contact_angle: w.sigma * alpha,
+            cos_contact_angle: ca,
             rolling_radius: r,
             curvature_a: curv_a,
             curvature_b: curv_b,
@@ -1564,7 +1595,7 @@ impl WheelsetContactModel {
             a: hs.a,
             b: hs.b,
             shear_modulus: self.shear_modulus(),
-            kalker: KalkerCoefficients::new(hs.a, hs.b, p.poisson_ratio),
+            kalker: self.kalker.coefficients(hs.a, hs.b),
             normal_force: n_force,
             friction: p.friction,
             speed,
@@ -1595,7 +1626,7 @@ impl WheelsetContactModel {
             rolling_radius: geo.rolling_radius,
             wheel_s: geo.wheel_s,
             rail_y: geo.rail_y,
-            penetration: (-geo.gap * geo.contact_angle.cos()).max(0.0),
+            penetration: (-geo.gap * geo.cos_contact_angle).max(0.0),
             semi_axes: [hs.a, hs.b],
             max_pressure: hs.p0,
             force_on_wheel,
@@ -1625,7 +1656,8 @@ impl WheelsetContactModel {
     ///
     /// `wheelset` numbers the wheels (`2·wheelset + side`), `s_hint` is the centreline arc
     /// length near the wheelset (for the projection), `t` the time for the rail deformation.
-    /// Patches without interference are `None`. No heap allocation.
+    /// Patches without interference are `None`. No heap allocation. (Writes the result into a
+    /// caller's buffer with [`Self::evaluate_into`].)
     pub fn evaluate<G: RailGeometry + ?Sized>(
         &self,
         track: &G,
@@ -1635,6 +1667,30 @@ impl WheelsetContactModel {
         state: &WheelsetState,
         t: f64,
     ) -> Result<WheelsetContactResult, ContactError> {
+        let mut result = WheelsetContactResult {
+            force: Vector3::zeros(),
+            moment: Vector3::zeros(),
+            patches: [None; 4],
+            section_s: [s_hint; 2],
+        };
+        self.evaluate_into(track, rails, wheelset, s_hint, state, t, &mut result)?;
+        Ok(result)
+    }
+
+    /// [`Self::evaluate`] into `result` (every field overwritten; on an error its content is
+    /// unspecified). The patches are built in place: a wheelset's result is ~1.7 kB, and
+    /// returning it by value cost ~2 % of a vehicle run in copies.
+    #[allow(clippy::too_many_arguments)]
+    pub fn evaluate_into<G: RailGeometry + ?Sized>(
+        &self,
+        track: &G,
+        rails: &dyn RailDeformation,
+        wheelset: u32,
+        s_hint: f64,
+        state: &WheelsetState,
+        t: f64,
+        result: &mut WheelsetContactResult,
+    ) -> Result<(), ContactError> {
         let finite = state.position.iter().all(|v| v.is_finite())
             && state.rotation.iter().all(|v| v.is_finite())
             && state.velocity.iter().all(|v| v.is_finite())
@@ -1646,12 +1702,12 @@ impl WheelsetContactModel {
                 what: "wheelset state",
             });
         }
-        let mut result = WheelsetContactResult {
-            force: Vector3::zeros(),
-            moment: Vector3::zeros(),
-            patches: [None; 4],
-            section_s: [s_hint; 2],
-        };
+        result.force = Vector3::zeros();
+        result.moment = Vector3::zeros();
+        result.section_s = [s_hint; 2];
+        for p in result.patches.iter_mut() {
+            *p = None;
+        }
         for side in 0..2usize {
             let wheel = 2 * wheelset + side as u32;
             let geo = self.wheel_geometry(
@@ -1666,13 +1722,13 @@ impl WheelsetContactModel {
             )?;
             result.section_s[side] = geo.section_s;
             for slot in 0..2 {
-                let Some(c) = geo.candidates[slot] else {
+                let Some(c) = &geo.candidates[slot] else {
                     continue;
                 };
                 if c.gap >= 0.0 {
                     continue;
                 }
-                let delta = -c.gap * c.contact_angle.cos();
+                let delta = -c.gap * c.cos_contact_angle;
                 if delta > self.params.max_penetration {
                     return Err(ContactError::ExcessivePenetration {
                         wheel,
@@ -1680,17 +1736,17 @@ impl WheelsetContactModel {
                         limit: self.params.max_penetration,
                     });
                 }
-                let shape = self.hertz_shape(&c);
+                let shape = self.hertz_shape(c);
                 let n_el = shape.force(delta);
-                let pr = self.patch_from_geometry(
+                let pr = result.patches[2 * side + slot].insert(self.patch_from_geometry(
                     wheel,
                     slot as u32,
-                    &c,
+                    c,
                     &shape,
                     n_el,
                     state,
                     &geo.rail,
-                );
+                ));
                 if !pr.force_on_wheel.iter().all(|v| v.is_finite()) {
                     return Err(ContactError::NonFinite {
                         wheelset,
@@ -1701,9 +1757,128 @@ impl WheelsetContactModel {
                 result.force += pr.force_on_wheel;
                 result.moment +=
                     (pr.point - state.position).cross(&pr.force_on_wheel) + pr.normal * pr.creep.mz;
-                result.patches[2 * side + slot] = Some(pr);
             }
         }
-        Ok(result)
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Plain Newton on `g'` from `s0`, no safeguard: `Some(root)` if it converges (step below
+    /// 1e-14 m) without leaving `[lo, hi]`.
+    fn plain_newton(
+        m: &WheelsetContactModel,
+        w: &WheelSetup,
+        s0: f64,
+        lo: f64,
+        hi: f64,
+    ) -> Option<f64> {
+        let mut x = s0;
+        for _ in 0..60 {
+            let g = m.gap(w, x);
+            if !(g.ddg > 0.0) {
+                return None;
+            }
+            let step = g.dg / g.ddg;
+            x -= step;
+            if !(lo..=hi).contains(&x) {
+                return None;
+            }
+            if step.abs() < 1e-14 {
+                return Some(x);
+            }
+        }
+        None
+    }
+
+    /// Regression (session 4): the refinement threw away a converged Newton iterate. Newton
+    /// from the bracket midpoint reached the root with a last step in [1e-12, 1e-8] m, the
+    /// next iterate sat on the root, its rounded `g'` (±1e-17) made it a bracket end, the next
+    /// Newton point equalled it, failed the strict "inside the bracket" test and was replaced
+    /// by bisection of a bracket still ~0.5 mm wide, which went on to another minimum of the
+    /// same 1 mm grid bracket (the flat S1002/UIC60 1:40 tread holds two there, 0.24 mm
+    /// apart). Now a Newton step below `NEWTON_TOL` ends the iteration.
+    ///
+    /// The cases are the first wheels of the mb-vehicle benchmark (contact micro-benchmark
+    /// and vehicle run) where this happened, as logged from the old code: 91 of its 652 000
+    /// refinements. Reference: plain Newton from the midpoint (it converges inside the bracket
+    /// for all of them); the refinement must return that root to 2e-9 m (the accepted step
+    /// bounds the remaining error; doubled for margin), where the old code was ≥ 0.19 mm off.
+    #[test]
+    fn refinement_keeps_the_root_newton_converged_to() {
+        let m = crate::config::ContactModelConfig::manchester()
+            .build(std::path::Path::new("."))
+            .expect("model");
+        let (lo, hi) = (-7.8426153846154e-3, -6.845076923076938e-3);
+        // (sigma, l0, ls, lf, v0, vs, vf, old result)
+        let cases = [
+            (
+                -1.0,
+                4.5327971354036656e-5,
+                -1.0,
+                -0.0,
+                -9.999999999998899e-5,
+                -0.0,
+                -1.0,
+                -7.6086265977839615e-3,
+            ),
+            (
+                -1.0,
+                2.490710155222491e-4,
+                -0.9999999948652435,
+                -4.612656341743289e-5,
+                -2.432210765640703e-4,
+                4.612656360521075e-5,
+                -0.9999999989361702,
+                -7.13481571418231e-3,
+            ),
+            (
+                -1.0,
+                3.641751354308172e-5,
+                -0.9999996261230057,
+                -2.3908569216230975e-4,
+                -2.4287019498273253e-4,
+                2.3908577471767138e-4,
+                -0.9999999714189959,
+                -7.652944451674647e-3,
+            ),
+            (
+                1.0,
+                -5.587406856017415e-5,
+                0.9999998236684369,
+                -2.4309299158670937e-4,
+                -2.396081457251916e-4,
+                -2.4309302726898744e-4,
+                -0.9999999704528896,
+                -7.569889234555224e-3,
+            ),
+        ];
+        for (sigma, l0, ls, lf, v0, vs, vf, old) in cases {
+            let w = WheelSetup {
+                sigma,
+                l0,
+                ls,
+                lf,
+                v0,
+                vs,
+                vf,
+                rail_off: sigma * 0.01053952310876384,
+                disp_n: 0.0,
+                rail_dv: 0.0,
+                tilt: 0.0,
+            };
+            let mid = 0.5 * (lo + hi);
+            let root = plain_newton(&m, &w, mid, lo, hi).expect("Newton converges");
+            assert!(
+                (root - old).abs() > 1.9e-4,
+                "l0 {l0}: not a case of the defect"
+            );
+            let (s, e) = m.refine(&w, mid, lo, hi);
+            assert!((s - root).abs() < 2e-9, "l0 {l0}: refined {s}, root {root}");
+            assert_eq!(e.g, m.gap(&w, s).g);
+        }
     }
 }

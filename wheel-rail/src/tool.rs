@@ -357,7 +357,7 @@ pub fn loaded_patches(
             let mut sum = 0.0;
             for i in 0..2 {
                 if let (Some(c), Some(s)) = (cands[i], shapes[i]) {
-                    let ca = c.contact_angle.cos();
+                    let ca = c.cos_contact_angle;
                     sum += s.force((dz - c.gap.max(0.0)) * ca) * ca;
                 }
             }
@@ -390,7 +390,7 @@ pub fn loaded_patches(
         let dz = 0.5 * (lo + hi);
         for i in 0..2 {
             if let (Some(c), Some(s)) = (cands[i], shapes[i]) {
-                let delta = (dz - c.gap.max(0.0)) * c.contact_angle.cos();
+                let delta = (dz - c.gap.max(0.0)) * c.cos_contact_angle;
                 if delta <= 0.0 {
                     continue;
                 }

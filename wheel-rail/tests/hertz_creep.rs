@@ -80,11 +80,11 @@ fn hertz_m_n_r_table() {
         let c = f64::to_radians(th).cos();
         for (a, b) in [(1.0 - c, 1.0 + c), (1.0 + c, 1.0 - c)] {
             let hs = HertzShape::new(a * 0.3, b * 0.3, 1.1e11);
-            let [mm, nn, rr] = hs.mnr;
+            let [mm, nn, rr] = hs.mnr();
             assert!((mm - m).abs() <= 1e-3, "θ = {th}: m = {mm} vs {m}");
             assert!((nn - n).abs() <= 1e-3, "θ = {th}: n = {nn} vs {n}");
             assert!((rr - r).abs() <= 1e-3, "θ = {th}: r = {rr} vs {r}");
-            assert!((hs.theta.to_degrees() - th).abs() < 1e-9);
+            assert!((hs.theta().to_degrees() - th).abs() < 1e-9);
         }
     }
 }
