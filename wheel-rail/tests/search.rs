@@ -41,7 +41,9 @@ fn bounded_search_equals_exhaustive_scan() {
     let mut flange_only = 0;
     let mut tread_only = 0;
     let mut poses = 0;
-    for grid in [1e-3, 2.5e-4, 2e-3, 1e-5] {
+    // (4 mm: the coarsest grid the default `min_separation` allows; the scan's nodes span
+    // the widest profile ranges there.)
+    for grid in [1e-3, 2.5e-4, 2e-3, 4e-3, 1e-5] {
         // The finest allowed grid (13 000 intervals) on a thinned sweep: deep trees.
         let thin = grid < 1e-4;
         let mut cfg = ContactModelConfig::manchester();
