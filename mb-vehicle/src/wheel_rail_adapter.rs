@@ -79,12 +79,7 @@ impl WheelRailContact {
             velocity: st.velocity,
             omega: st.omega,
         };
-        let mut r = WheelsetContactResult {
-            force: Vector3::zeros(),
-            moment: Vector3::zeros(),
-            patches: [None; 4],
-            section_s: [s_hint; 2],
-        };
+        let mut r = WheelsetContactResult::empty(s_hint);
         self.model
             .evaluate_into(track, rails, wheelset, s_hint, &ws, t, &mut r)
             .map_err(|e| e.to_string())?;

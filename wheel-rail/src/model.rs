@@ -278,6 +278,19 @@ pub struct WheelsetContactResult {
     pub section_s: [f64; 2],
 }
 
+impl WheelsetContactResult {
+    /// No force, no patches, both sections at `s_hint` [m] (what
+    /// [`WheelsetContactModel::evaluate_into`] starts from).
+    pub fn empty(s_hint: f64) -> Self {
+        WheelsetContactResult {
+            force: Vector3::zeros(),
+            moment: Vector3::zeros(),
+            patches: [None; 4],
+            section_s: [s_hint; 2],
+        }
+    }
+}
+
 /// The wheelset contact model: profiles plus parameters.
 #[derive(Clone, Debug)]
 pub struct WheelsetContactModel {
@@ -1667,12 +1680,7 @@ impl WheelsetContactModel {
         state: &WheelsetState,
         t: f64,
     ) -> Result<WheelsetContactResult, ContactError> {
-        let mut result = WheelsetContactResult {
-            force: Vector3::zeros(),
-            moment: Vector3::zeros(),
-            patches: [None; 4],
-            section_s: [s_hint; 2],
-        };
+        let mut result = WheelsetContactResult::empty(s_hint);
         self.evaluate_into(track, rails, wheelset, s_hint, state, t, &mut result)?;
         Ok(result)
     }
