@@ -1001,10 +1001,11 @@ impl WheelsetContactModel {
     ///
     /// Each iterate narrows the bracket of the sign change of `g'`; a Newton step that leaves
     /// the bracket (or `g'' ≤ 0`) is replaced by bisection. A Newton step shorter than
-    /// [`NEWTON_TOL`] is taken and ends the iteration: the error after it is below the step
-    /// itself (quadratic convergence at a simple root, halving at a double one), so the point
-    /// is within 1e-9 m of the root of `g'` — a gap error `g''·e²/2` below 1e-14 m. Bisection
-    /// steps end it when they are shorter than 1e-12 m.
+    /// [`NEWTON_TOL`] is taken and ends the iteration: the error after it is far below the
+    /// step at a simple root (quadratic convergence) and about equal to it at a double root
+    /// (the error halves per step), so the point is within ~1e-9 m of the root of `g'`;
+    /// the gap error `g''·e²/2` is then below 1e-14 m for `g'' < 2e4 1/m` (S1002/UIC60: ≲ 40 1/m).
+    /// Bisection steps end it when they are shorter than 1e-12 m.
     fn refine(&self, w: &WheelSetup, s0: f64, lo: f64, hi: f64) -> (f64, GapEval) {
         let (mut lo, mut hi) = (lo, hi);
         let mut s = s0;
@@ -1686,8 +1687,9 @@ impl WheelsetContactModel {
     }
 
     /// [`Self::evaluate`] into `result` (every field overwritten; on an error its content is
-    /// unspecified). The patches are built in place: a wheelset's result is ~1.7 kB, and
-    /// returning it by value cost ~2 % of a vehicle run in copies.
+    /// unspecified). The patches are built in place: a wheelset's result is ~1.7 kB (copies
+    /// of such values, `memcpy`, were 2.9 % of the vehicle benchmark's instructions before
+    /// this and the other in-place changes of session 4, 1.8 % after).
     #[allow(clippy::too_many_arguments)]
     pub fn evaluate_into<G: RailGeometry + ?Sized>(
         &self,

@@ -168,6 +168,17 @@ fn pose(y: f64, yaw: f64, z: f64, roll: f64) -> (Vector3<f64>, Matrix3<f64>) {
     (Vector3::new(10.0, y, z), *r.matrix())
 }
 
+/// A wheelset at rest in the pose of [`pose`].
+fn resting(y: f64, yaw: f64, z: f64, roll: f64) -> WheelsetState {
+    let (position, rotation) = pose(y, yaw, z, roll);
+    WheelsetState {
+        position,
+        rotation,
+        velocity: Vector3::zeros(),
+        omega: Vector3::zeros(),
+    }
+}
+
 #[test]
 fn evaluate_statics_creepages_and_track_geometry() {
     let m = model();
@@ -244,13 +255,7 @@ fn rail_deformation_offsets_the_penetration() {
     // translation-exact), i.e. the normal penetration by d·cos γ.
     let m = model();
     let rc = rigid_contact(&m, 2e-3, 0.0).unwrap();
-    let (p, r) = pose(2e-3, 0.0, rc.height - 8e-5, rc.roll);
-    let state = WheelsetState {
-        position: p,
-        rotation: r,
-        velocity: Vector3::zeros(),
-        omega: Vector3::zeros(),
-    };
+    let state = resting(2e-3, 0.0, rc.height - 8e-5, rc.roll);
     let track = StraightTrack { rail_spacing: 1.5 };
     let a = m
         .evaluate(&track, &RigidRails, 1, 10.0, &state, 0.0)
@@ -409,13 +414,7 @@ fn contact_forces_are_continuous_through_the_two_point_zone() {
     let rc = rigid_contact(&m, 0.0, 0.0).unwrap();
     let track = StraightTrack { rail_spacing: 1.5 };
     let eval_at = |y: f64, z: f64| {
-        let (p, r) = pose(y, 0.0, z, 0.0);
-        let state = WheelsetState {
-            position: p,
-            rotation: r,
-            velocity: Vector3::zeros(),
-            omega: Vector3::zeros(),
-        };
+        let state = resting(y, 0.0, z, 0.0);
         m.evaluate(&track, &RigidRails, 0, 10.0, &state, 0.0)
             .unwrap()
     };
@@ -472,13 +471,7 @@ fn contact_force_is_continuous_across_the_conformal_flange_root() {
     let m = cfg.build(std::path::Path::new(".")).unwrap();
     let track = StraightTrack { rail_spacing: 1.7 };
     let left_force = |y: f64| {
-        let (p, r) = pose(y, 5.1e-3, 0.444745, 1.0e-4);
-        let state = WheelsetState {
-            position: p,
-            rotation: r,
-            velocity: Vector3::zeros(),
-            omega: Vector3::zeros(),
-        };
+        let state = resting(y, 5.1e-3, 0.444745, 1.0e-4);
         let res = m
             .evaluate(&track, &RigidRails, 0, 10.0, &state, 0.0)
             .unwrap();
@@ -564,13 +557,7 @@ fn patch_forces_are_continuous_through_the_tread_flange_transition() {
         let forces = |y: f64| -> [Option<Vector3<f64>>; 4] {
             let yaw = yaw_per_m * y;
             let rc = rigid_contact(&m, y, yaw).unwrap();
-            let (p, r) = pose(y, yaw, rc.height - dz, rc.roll);
-            let state = WheelsetState {
-                position: p,
-                rotation: r,
-                velocity: Vector3::zeros(),
-                omega: Vector3::zeros(),
-            };
+            let state = resting(y, yaw, rc.height - dz, rc.roll);
             let res = m
                 .evaluate(&track, &RigidRails, 0, 10.0, &state, 0.0)
                 .unwrap();
