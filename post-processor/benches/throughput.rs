@@ -5,8 +5,7 @@
 //!
 //! Run: `cargo bench -p post-processor --bench throughput` (target: under 2 s).
 
-use post_processor::assess::{assess_record, Record, Signals};
-use post_processor::config::AssessmentConfig;
+use post_processor::{assess_record, AssessmentConfig, Record, Signals};
 use std::path::Path;
 use std::time::Instant;
 

@@ -19,7 +19,7 @@
 //! step must be uniform within 1 % (the filters assume a constant sampling rate).
 
 use crate::error::{PostError, Result};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Physical dimension of a channel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -102,10 +102,6 @@ pub struct ChannelRequest {
 /// Channels read from a CSV file, in SI units.
 #[derive(Clone, Debug)]
 pub struct Table {
-    /// The file.
-    pub path: PathBuf,
-    /// Header names (without units), in file order.
-    pub names: Vec<String>,
     /// Values per requested channel, in request order.
     pub columns: Vec<Vec<f64>>,
 }
@@ -199,11 +195,7 @@ pub fn read_csv(path: &Path, requests: &[ChannelRequest], g: f64) -> Result<Tabl
             message: "fewer than two data rows".into(),
         });
     }
-    Ok(Table {
-        path: path.to_path_buf(),
-        names,
-        columns,
-    })
+    Ok(Table { columns })
 }
 
 /// Check strict increase; `line_offset` maps index 0 to its file line (2 for a CSV with header).

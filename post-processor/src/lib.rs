@@ -1,40 +1,79 @@
 //! # post-processor
 //!
 //! Vehicle acceptance per EN 14363:2005 and UIC 518:2009 from measured or simulated time
-//! histories (thesis chapters 4–5, DESIGN §6): Butterworth filtering ([`filter`]),
-//! classification over distance ([`classify`]), characteristic values per track section and test
-//! zone ([`stats`], [`assess`]), limit values ([`limits`]), ride comfort ([`comfort`]) and reports
-//! ([`report`]).
+//! histories (thesis chapters 4–5, DESIGN §6): Butterworth filtering ([`Filter`]),
+//! classification over distance ([`Classification`]), characteristic values per track section
+//! and test zone ([`characteristic_values`], [`assess_record`]), limit values ([`limit`]), ride
+//! comfort ([`sperling_wz`], [`n_mv`]) and reports ([`approval_csv`], [`html`], [`summary`]).
 //!
-//! Entry point: [`run_assessment`] reads an `assess` case file ([`config`]), the CSV it names
-//! ([`data`] documents the header convention), and writes the run folder.
+//! Entry point: [`run_assessment`] reads an `assess` case file ([`AssessmentConfig`]), the CSV
+//! it names (header convention: one `name [unit]` per column, see the README), and writes the
+//! run folder.
 
-pub mod assess;
-pub mod classify;
-pub mod comfort;
-pub mod complex;
-pub mod config;
-pub mod data;
-pub mod error;
-pub mod filter;
-pub mod limits;
-pub mod report;
-pub mod spectrum;
-pub mod stats;
+mod assess;
+mod classify;
+mod comfort;
+mod complex;
+mod config;
+mod data;
+mod error;
+mod filter;
+mod limits;
+mod report;
+mod spectrum;
+mod stats;
 
+pub use assess::{
+    assess_record, build_sections, load_record, Assessment, Category, ComfortResult, PlotSeries,
+    QuantityResult, Record, Section, SectionValue, Signals, ZoneResult, H0, H1, H2, H_RECALC,
+};
+pub use classify::{sliding, Classification};
+pub use comfort::{
+    n_mv, p95, sperling_bz, sperling_wz, weighted_rms_5s, SperlingDirection, Weighting,
+};
+pub use complex::C64;
+pub use config::{
+    AssessmentConfig, AssessmentSettings, CaseHeader, ChannelMap, CurveDirection, DataConfig,
+    FilterSettings, InstabilitySettings, LateralPositive, Method, PartialTest, SectionConfig,
+    SectioningConfig, VehicleSettings, WheelsetChannels, ZoneSettings,
+};
 pub use error::{PostError, Result};
+pub use filter::{
+    bilinear_biquad, butterworth, zero_phase_radius, Band, CutoffConvention, Filter, FilterPhase,
+    Sos,
+};
+pub use limits::{Standard, VehicleType};
+pub use report::{
+    approval_csv, approval_md, approval_rows, html, sections_csv, summary, zones_csv, ApprovalRow,
+};
+pub use spectrum::{dominant_frequency, fft, welch, Psd};
+pub use stats::{
+    characteristic_values, mean_std, rms, student_t_cdf, student_t_quantile, PercentileDefinition,
+};
+
+/// The limit values of thesis §4.2 and Tables 4.1–4.3 (EN 14363:2005 / UIC 518:2009), one
+/// function or constant per formula, in SI units.
+pub mod limit {
+    pub use crate::limits::{
+        axle_box_force_max, bogie_lateral_acc_max, bqst, carbody_lateral_acc_max,
+        carbody_vertical_acc_max, colour_band, decision, instability_rms_limit, max_wheel_force,
+        quasi_static_guiding_force, quasi_static_wheel_force, reduced_limit, ride_limits,
+        sum_guiding_force_max, yqst_recalculated, AXLE_LATERAL_RMS_MAX, BQST_MAX_N, ETA_MAX,
+        Y_OVER_Q_MAX, Y_OVER_Q_TRANSITION_MAX,
+    };
+}
 
 use run_output::{RunDir, RunEnd};
 use std::path::Path;
 
 /// Load and validate a case file without running it.
-pub fn validate_case(case: &Path) -> Result<config::AssessmentConfig> {
-    config::AssessmentConfig::load(case)
+pub fn validate_case(case: &Path) -> Result<AssessmentConfig> {
+    AssessmentConfig::load(case)
 }
 
 /// Read the case and its data (all input checks), before any output is written.
-pub fn prepare(case: &Path) -> Result<(config::AssessmentConfig, assess::Record)> {
-    let cfg = config::AssessmentConfig::load(case)?;
+pub fn prepare(case: &Path) -> Result<(AssessmentConfig, Record)> {
+    let cfg = AssessmentConfig::load(case)?;
     let rec = assess::load_record(&cfg)?;
     Ok((cfg, rec))
 }
@@ -43,10 +82,10 @@ pub fn prepare(case: &Path) -> Result<(config::AssessmentConfig, assess::Record)
 /// `sections.csv`, `report.html`, `summary.json` and `manifest.json` into `out`.
 pub fn run_prepared(
     case: &Path,
-    cfg: &config::AssessmentConfig,
-    rec: &assess::Record,
+    cfg: &AssessmentConfig,
+    rec: &Record,
     out: &Path,
-) -> Result<assess::Assessment> {
+) -> Result<Assessment> {
     let mut rd = RunDir::create(out, "assess", &cfg.case.name)?;
     rd.add_input(case)?;
     rd.add_input(&cfg.data_path())?;
@@ -79,7 +118,7 @@ pub fn run_prepared(
 }
 
 /// Validate, load, assess and report in one call.
-pub fn run_assessment(case: &Path, out: &Path) -> Result<assess::Assessment> {
+pub fn run_assessment(case: &Path, out: &Path) -> Result<Assessment> {
     let (cfg, rec) = prepare(case)?;
     run_prepared(case, &cfg, &rec, out)
 }

@@ -1,7 +1,6 @@
 //! Comfort weightings and Sperling Wz against the values in reference/standards/README.md.
 
-use post_processor::comfort::{sperling_wz, SperlingDirection, Weighting};
-use post_processor::spectrum::welch;
+use post_processor::{sperling_wz, welch, SperlingDirection, Weighting};
 use std::f64::consts::PI;
 
 #[test]

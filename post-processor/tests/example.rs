@@ -4,7 +4,7 @@
 //! The example CSV is generated here deterministically; `RAILSIM_REGEN=1` rewrites it, otherwise
 //! the committed file must equal the generated text.
 
-use post_processor::error::PostError;
+use post_processor::PostError;
 use rand::{Rng, SeedableRng};
 use std::f64::consts::PI;
 use std::fmt::Write;
@@ -244,7 +244,7 @@ fn bad_inputs_get_clear_errors() {
     let short = "[[sections]]\nstart_m = 0.0\nend_m = 60.0\ncurve = \"straight\"\n";
     let p = write_case(dir, &good_csv(2000), "", short);
     let (cfg, rec) = post_processor::prepare(&p).unwrap();
-    let e = post_processor::assess::assess_record(&cfg, &rec).unwrap_err();
+    let e = post_processor::assess_record(&cfg, &rec).unwrap_err();
     assert!(
         matches!(e, PostError::SectionTooShort { window_m, .. } if window_m == 100.0),
         "{e}"
@@ -288,6 +288,6 @@ fn bad_inputs_get_clear_errors() {
     }
     let p = write_case(dir, &s, "", SECTIONS);
     let (cfg, rec) = post_processor::prepare(&p).unwrap();
-    let e = post_processor::assess::assess_record(&cfg, &rec).unwrap_err();
+    let e = post_processor::assess_record(&cfg, &rec).unwrap_err();
     assert!(matches!(e, PostError::SamplingRate { .. }), "{e}");
 }

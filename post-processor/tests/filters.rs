@@ -1,7 +1,7 @@
 //! Butterworth design and filtering against (a) the analytic Butterworth response and (b)
 //! scipy.signal vectors committed in tests/data (made by tests/data/make_scipy_vectors.py).
 
-use post_processor::filter::{
+use post_processor::{
     butterworth, zero_phase_radius, Band, CutoffConvention, Filter, FilterPhase, Sos,
 };
 use std::f64::consts::PI;

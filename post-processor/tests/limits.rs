@@ -1,7 +1,8 @@
 //! Limit arithmetic of thesis §4.2 / §5.1.6 and the decisions of Tables 5.2–5.5 from the
 //! thesis' printed characteristic values.
 
-use post_processor::limits::*;
+use post_processor::limit::*;
+use post_processor::{Standard, VehicleType};
 
 /// g used by the thesis (11.2 m/s² printed as 1.1417 g ⇒ g = 9.81).
 const G: f64 = 9.81;

@@ -1,7 +1,6 @@
 //! FFT and Welch PSD checks.
 
-use post_processor::complex::C64;
-use post_processor::spectrum::{dominant_frequency, fft, welch};
+use post_processor::{dominant_frequency, fft, welch, C64};
 use std::f64::consts::PI;
 
 #[test]

@@ -1,8 +1,7 @@
 //! Percentiles on known distributions, sliding mean/RMS on hand-computable data, Student t.
 
-use post_processor::classify::sliding;
-use post_processor::stats::{
-    characteristic_values, mean_std, student_t_quantile, PercentileDefinition,
+use post_processor::{
+    characteristic_values, mean_std, sliding, student_t_quantile, PercentileDefinition,
 };
 use rand::{Rng, SeedableRng};
 use std::f64::consts::PI;

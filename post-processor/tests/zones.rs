@@ -1,8 +1,7 @@
 //! Zone statistics x̄ + k·s and the curve-side grouping through the whole chain, on signals whose
 //! section characteristic values are known in closed form.
 
-use post_processor::assess::{assess_record, Record, Signals};
-use post_processor::config::AssessmentConfig;
+use post_processor::{assess_record, AssessmentConfig, Record, Signals};
 use std::f64::consts::PI;
 use std::path::Path;
 
