@@ -170,6 +170,7 @@ pub fn p95(v: &[f64]) -> f64 {
         v,
         &[0.95],
         crate::stats::PercentileDefinition::Standard,
+        crate::stats::PercentileInterpolation::Linear,
         &mut s,
     )
     .map(|r| r[0])

@@ -5,7 +5,7 @@ use crate::classify::Classification;
 use crate::error::{PostError, Result};
 use crate::filter::{CutoffConvention, FilterPhase};
 use crate::limits::{Standard, VehicleType};
-use crate::stats::PercentileDefinition;
+use crate::stats::{PercentileDefinition, PercentileInterpolation};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -88,6 +88,12 @@ pub struct AssessmentSettings {
     /// `standard` (signed distribution, default) or `thesis` (amplitude-weighted |y|).
     #[serde(default)]
     pub percentile: PercentileDefinition,
+    /// Where x(h) falls between two sorted values, for the `standard` definition: `linear`
+    /// (default; rank h·(n − 1), Hyndman–Fan type 7), `interpolated_inverted_cdf` (type 4),
+    /// `hazen` (5), `weibull` (6), `median_unbiased` (8) or `normal_unbiased` (9). The standards
+    /// do not fix it; on short sections it moves the zone values by several per cent.
+    #[serde(default)]
+    pub percentile_interpolation: PercentileInterpolation,
     /// Gravity used for inputs in `g` and for the g columns of the reports [m/s²]. Default
     /// 9.81, as the thesis (§5.1.6: 11.2 m/s² = 1.1417 g). Range 9.7–9.9.
     #[serde(default = "default_g")]
@@ -313,6 +319,11 @@ pub struct WheelsetChannels {
     pub wheel_force_left: String,
     /// Wheel force Q of the right wheel.
     pub wheel_force_right: String,
+    /// The bogie (1, 2, …) this wheelset belongs to, for the per-bogie grouping of Qqst and Qmax
+    /// (Tables 4.4, 4.5). Give it on every wheelset or on none. Default: consecutive pairs in
+    /// the order of `[[channels.wheelsets]]` (wheelsets 1–2 bogie 1, 3–4 bogie 2, …), or one
+    /// group per wheelset when `vehicle.has_bogies = false`. The numbers used must be 1..=B.
+    pub bogie: Option<usize>,
 }
 
 /// `[channels]`: which CSV column is which quantity (names without the `[unit]` part).
@@ -434,6 +445,20 @@ impl AssessmentConfig {
         } else {
             self.base_dir.join(&self.data.file)
         }
+    }
+
+    /// The bogie (1-based) of each `[[channels.wheelsets]]` entry, explicit or by default (see
+    /// [`WheelsetChannels::bogie`]).
+    pub fn wheelset_bogies(&self) -> Vec<usize> {
+        let ws = &self.channels.wheelsets;
+        ws.iter()
+            .enumerate()
+            .map(|(i, w)| match w.bogie {
+                Some(b) => b,
+                None if self.vehicle.has_bogies => i / 2 + 1,
+                None => i + 1,
+            })
+            .collect()
     }
 
     fn field(&self, field: &str, expected: impl Into<String>) -> PostError {
@@ -579,6 +604,29 @@ impl AssessmentConfig {
                     ));
                 }
             }
+        }
+        let given = ch.wheelsets.iter().filter(|w| w.bogie.is_some()).count();
+        if given != 0 && given != ch.wheelsets.len() {
+            return Err(self.field(
+                "channels.wheelsets",
+                "`bogie` on every [[channels.wheelsets]] entry or on none",
+            ));
+        }
+        for (i, w) in ch.wheelsets.iter().enumerate() {
+            if w.bogie == Some(0) {
+                return Err(self.field(
+                    &format!("channels.wheelsets[{i}].bogie"),
+                    "a bogie number 1, 2, …",
+                ));
+            }
+        }
+        let bogies = self.wheelset_bogies();
+        let nb = bogies.iter().copied().max().unwrap_or(0);
+        if let Some(b) = (1..=nb).find(|b| !bogies.contains(b)) {
+            return Err(self.field(
+                "channels.wheelsets",
+                format!("bogie numbers 1..={nb} without gaps; no wheelset is in bogie {b}"),
+            ));
         }
         for (k, v) in &self.k_factors {
             if !(v.is_finite() && *v >= 0.0) {

@@ -49,6 +49,7 @@ pub use report::{
 pub use spectrum::{dominant_frequency, fft, welch, Psd};
 pub use stats::{
     characteristic_values, mean_std, rms, student_t_cdf, student_t_quantile, PercentileDefinition,
+    PercentileInterpolation,
 };
 
 /// The limit values of thesis §4.2 and Tables 4.1–4.3 (EN 14363:2005 / UIC 518:2009), one

@@ -161,7 +161,10 @@ pub fn sections_csv(a: &Assessment) -> String {
 fn header_lines(a: &Assessment) -> Vec<String> {
     vec![
         format!("Standard: {} — method: {:?}", a.standard.name(), a.method),
-        format!("Percentile definition: {}", a.percentile.describe()),
+        format!(
+            "Percentile definition: {}",
+            a.percentile.describe(a.percentile_interpolation)
+        ),
         format!("Filter phase: {}", a.filter_phase),
         format!(
             "Sampling rate: {:.3} Hz; sections: {}",
@@ -536,6 +539,10 @@ pub fn summary(a: &Assessment) -> BTreeMap<String, serde_json::Value> {
     m.insert(
         "settings.percentile_definition".into(),
         json!(format!("{:?}", a.percentile).to_lowercase()),
+    );
+    m.insert(
+        "settings.percentile_interpolation".into(),
+        json!(a.percentile_interpolation.name()),
     );
     m.insert("settings.filter_phase".into(), json!(a.filter_phase));
     m.insert("settings.sampling_rate_hz".into(), json!(a.fs));

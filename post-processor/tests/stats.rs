@@ -1,5 +1,6 @@
 //! Percentiles on known distributions, sliding mean/RMS on hand-computable data, Student t.
 
+use post_processor::PercentileInterpolation::{self, *};
 use post_processor::{
     characteristic_values, mean_std, sliding, student_t_quantile, PercentileDefinition,
 };
@@ -30,6 +31,7 @@ fn gaussian_signed_percentiles_standard_definition() {
         &y,
         &[0.0015, 0.5, 0.9985],
         PercentileDefinition::Standard,
+        Linear,
         &mut s,
     )
     .unwrap();
@@ -53,7 +55,7 @@ fn gaussian_thesis_definition_closed_form() {
     let y = gaussian(2_000_000, 0.0, sigma, 11);
     let mut s = Vec::new();
     let hs = [0.0015, 0.5, 0.9985];
-    let r = characteristic_values(&y, &hs, PercentileDefinition::Thesis, &mut s).unwrap();
+    let r = characteristic_values(&y, &hs, PercentileDefinition::Thesis, Linear, &mut s).unwrap();
     for (h, v) in hs.iter().zip(&r) {
         let exact = sigma * (-2.0 * (1.0 - h).ln()).sqrt();
         eprintln!("thesis Gaussian h={h}: {v:.5} vs {exact:.5}");
@@ -77,7 +79,7 @@ fn sine_percentiles_both_definitions() {
         .collect();
     let mut s = Vec::new();
     let hs = [0.0015, 0.1, 0.5, 0.9, 0.9985];
-    let r = characteristic_values(&y, &hs, PercentileDefinition::Standard, &mut s).unwrap();
+    let r = characteristic_values(&y, &hs, PercentileDefinition::Standard, Linear, &mut s).unwrap();
     for (h, v) in hs.iter().zip(&r) {
         let exact = a * (PI * (h - 0.5)).sin();
         assert!(
@@ -85,7 +87,7 @@ fn sine_percentiles_both_definitions() {
             "standard h={h}: {v} vs {exact}"
         );
     }
-    let r = characteristic_values(&y, &hs, PercentileDefinition::Thesis, &mut s).unwrap();
+    let r = characteristic_values(&y, &hs, PercentileDefinition::Thesis, Linear, &mut s).unwrap();
     for (h, v) in hs.iter().zip(&r) {
         let exact = a * (1.0 - (1.0 - h) * (1.0 - h)).sqrt();
         assert!((v - exact).abs() < 1e-4 * a, "thesis h={h}: {v} vs {exact}");
@@ -97,12 +99,19 @@ fn interpolation_rule_on_small_sample() {
     // Type 7: for 1..=5, p = h·4; h = 0.3 → p = 1.2 → 2 + 0.2·(3 − 2) = 2.2.
     let v = [5.0, 1.0, 4.0, 2.0, 3.0];
     let mut s = Vec::new();
-    let r = characteristic_values(&v, &[0.0, 0.3, 1.0], PercentileDefinition::Standard, &mut s)
-        .unwrap();
+    let r = characteristic_values(
+        &v,
+        &[0.0, 0.3, 1.0],
+        PercentileDefinition::Standard,
+        Linear,
+        &mut s,
+    )
+    .unwrap();
     assert_eq!(r, vec![1.0, 2.2, 5.0]);
     // Thesis: |y| sorted 1..5, running sums 1,3,6,10,15; h = 0.5 → target 7.5 lies between
     // C = 6 (y = 3) and C = 10 (y = 4): 3 + (7.5 − 6)/4 = 3.375.
-    let r = characteristic_values(&v, &[0.5], PercentileDefinition::Thesis, &mut s).unwrap();
+    let r =
+        characteristic_values(&v, &[0.5], PercentileDefinition::Thesis, Linear, &mut s).unwrap();
     assert!((r[0] - 3.375).abs() < 1e-15);
 }
 
@@ -149,4 +158,40 @@ fn student_t_matches_printed_tables() {
         let q = student_t_quantile(nu, p);
         assert!((q - t).abs() < 5e-4, "t({nu}; {p}) = {q} vs {t}");
     }
+}
+
+/// The interpolation options against numpy 1.22+ `np.percentile(np.arange(1, 11), 90, method=…)`:
+/// linear 9.1, interpolated_inverted_cdf 9.0, hazen 9.5, weibull 9.9, median_unbiased 9.6333…,
+/// normal_unbiased 9.6 (Hyndman & Fan 1996 types 7, 4, 5, 6, 8, 9).
+#[test]
+fn percentile_interpolation_options_match_numpy() {
+    let v: Vec<f64> = (1..=10).rev().map(f64::from).collect();
+    let mut s = Vec::new();
+    for (interp, expect) in [
+        (Linear, 9.1),
+        (InterpolatedInvertedCdf, 9.0),
+        (Hazen, 9.5),
+        (Weibull, 9.9),
+        (MedianUnbiased, 1.0 + 0.9 * (10.0 + 1.0 / 3.0) - 2.0 / 3.0),
+        (NormalUnbiased, 9.6),
+    ] {
+        let r = characteristic_values(&v, &[0.9], PercentileDefinition::Standard, interp, &mut s)
+            .unwrap();
+        assert!(
+            (r[0] - expect).abs() < 1e-12,
+            "{interp:?}: {} vs {expect}",
+            r[0]
+        );
+        // The ends stay the minimum and the maximum.
+        let r = characteristic_values(
+            &v,
+            &[0.0, 1.0],
+            PercentileDefinition::Standard,
+            interp,
+            &mut s,
+        )
+        .unwrap();
+        assert_eq!(r, vec![1.0, 10.0], "{interp:?}");
+    }
+    assert_eq!(PercentileInterpolation::default(), Linear);
 }

@@ -71,10 +71,6 @@ pub(crate) enum Source {
 }
 
 impl Source {
-    /// A lateral signal, oriented outward in curves.
-    pub(crate) fn lateral(self) -> bool {
-        !matches!(self, Source::BodyVert | Source::QWheel | Source::Eta)
-    }
     /// One signal per wheel (left, right) rather than one per instance.
     pub(crate) fn per_wheel(self) -> bool {
         matches!(self, Source::YqWheel | Source::YWheel | Source::QWheel)
@@ -105,6 +101,32 @@ pub(crate) enum Stat {
     SectionRms,
     /// Max of the sliding-RMS windows (instability).
     MaxWindow,
+}
+
+/// How the sections of curved zones (2–4) contribute, after "Grouping and Conversion" of Tables
+/// 4.4, 4.5 and 5.1. Straight track (zone 1) always pools both tails of two-sided statistics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum CurveGrouping {
+    /// One value per section, towards the outside of the curve: EN 14363 "x(h2) for left-hand,
+    /// x(h1)·(−1) for right-hand curves", UIC 518 "x(h2) for right-hand, |x(h1)| for left-hand
+    /// curves". Lateral signals are turned outward-positive and x(h2) (x(h0), for medians) is
+    /// taken; under UIC 518 its absolute value in left-hand curves, as the table writes it.
+    Outward,
+    /// Outward-positive like [`CurveGrouping::Outward`], signed under both standards (ÿ*qst:
+    /// "xj1(h0) for right-hand, xj2(h0) for left-hand curves", with no |·|).
+    OutwardSigned,
+    /// Both tails in every zone, without orientation ("xj(h2) and |xj(h1)|" / "xj(h2) and
+    /// xj(h1)·(−1)" for all test zones: z̈*S, ÿ*q, z̈*q).
+    BothTails,
+    /// No direction: rms values (an rms has no sign), and the vertical Q and η.
+    Undirected,
+}
+
+impl CurveGrouping {
+    /// Lateral signals are turned outward-positive in curves before the statistic.
+    pub(crate) fn oriented(self) -> bool {
+        matches!(self, CurveGrouping::Outward | CurveGrouping::OutwardSigned)
+    }
 }
 
 /// When a catalogue row applies to a config.
@@ -185,6 +207,8 @@ pub(crate) struct QuantitySpec {
     pub zones: &'static [u8],
     /// Only the leading instance (wheelset) is assessed.
     pub leading_only: bool,
+    /// How a curved section contributes to its zone.
+    pub grouping: CurveGrouping,
     /// When the row applies.
     pub applies: Applies,
 }
@@ -225,6 +249,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 3.0,
         zones: ALL,
         leading_only: false,
+        grouping: CurveGrouping::Outward,
         applies: Applies::Normal,
     },
     QuantitySpec {
@@ -238,6 +263,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 3.0,
         zones: ALL,
         leading_only: true,
+        grouping: CurveGrouping::Outward,
         applies: Applies::Normal,
     },
     QuantitySpec {
@@ -251,6 +277,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 3.0,
         zones: CURVED,
         leading_only: false,
+        grouping: CurveGrouping::Undirected,
         applies: Applies::NormalCategoryIv,
     },
     QuantitySpec {
@@ -264,6 +291,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 0.0,
         zones: STRAIGHT_LARGE,
         leading_only: false,
+        grouping: CurveGrouping::Undirected,
         applies: Applies::Normal,
     },
     QuantitySpec {
@@ -277,6 +305,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 0.0,
         zones: CURVED,
         leading_only: false,
+        grouping: CurveGrouping::Outward,
         applies: Applies::Normal,
     },
     QuantitySpec {
@@ -290,6 +319,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 0.0,
         zones: CURVED,
         leading_only: false,
+        grouping: CurveGrouping::Undirected,
         applies: Applies::Normal,
     },
     QuantitySpec {
@@ -303,6 +333,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 3.0,
         zones: ALL,
         leading_only: false,
+        grouping: CurveGrouping::Undirected,
         applies: Applies::Normal,
     },
     // Table 4.5: simplified method; the instability criterion from H, ÿ+ or ÿ (first available).
@@ -317,6 +348,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 3.0,
         zones: ALL,
         leading_only: false,
+        grouping: CurveGrouping::Outward,
         applies: Applies::SimplifiedAxleBox,
     },
     QuantitySpec {
@@ -330,6 +362,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 0.0,
         zones: STRAIGHT_LARGE,
         leading_only: false,
+        grouping: CurveGrouping::Undirected,
         applies: Applies::SimplifiedAxleBox,
     },
     QuantitySpec {
@@ -343,6 +376,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 3.0,
         zones: ALL,
         leading_only: false,
+        grouping: CurveGrouping::Outward,
         applies: Applies::SimplifiedBogie,
     },
     QuantitySpec {
@@ -356,6 +390,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 0.0,
         zones: STRAIGHT_LARGE,
         leading_only: false,
+        grouping: CurveGrouping::Undirected,
         applies: Applies::SimplifiedBogie,
     },
     QuantitySpec {
@@ -369,6 +404,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 0.0,
         zones: STRAIGHT_LARGE,
         leading_only: false,
+        grouping: CurveGrouping::Undirected,
         applies: Applies::SimplifiedAxle,
     },
     QuantitySpec {
@@ -382,6 +418,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 3.0,
         zones: ALL,
         leading_only: false,
+        grouping: CurveGrouping::Outward,
         applies: Applies::SimplifiedBodyLat,
     },
     QuantitySpec {
@@ -395,6 +432,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 3.0,
         zones: ALL,
         leading_only: false,
+        grouping: CurveGrouping::BothTails,
         applies: Applies::SimplifiedBodyVert,
     },
     // Table 5.1: ride characteristics, both methods.
@@ -409,6 +447,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 0.0,
         zones: CURVED,
         leading_only: false,
+        grouping: CurveGrouping::OutwardSigned,
         applies: Applies::BodyLat,
     },
     QuantitySpec {
@@ -422,6 +461,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 2.2,
         zones: ALL,
         leading_only: false,
+        grouping: CurveGrouping::BothTails,
         applies: Applies::BodyLat,
     },
     QuantitySpec {
@@ -435,6 +475,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 2.2,
         zones: ALL,
         leading_only: false,
+        grouping: CurveGrouping::Undirected,
         applies: Applies::BodyLat,
     },
     QuantitySpec {
@@ -448,6 +489,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 2.2,
         zones: ALL,
         leading_only: false,
+        grouping: CurveGrouping::BothTails,
         applies: Applies::BodyVert,
     },
     QuantitySpec {
@@ -461,6 +503,7 @@ pub(crate) const CATALOGUE: &[QuantitySpec] = &[
         k: 2.2,
         zones: ALL,
         leading_only: false,
+        grouping: CurveGrouping::Undirected,
         applies: Applies::BodyVert,
     },
 ];

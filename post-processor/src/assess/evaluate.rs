@@ -2,7 +2,7 @@
 //! distance, percentiles x(h), and the section's contributions to its zone after the grouping of
 //! Tables 4.4, 4.5 and 5.1 (see the module docs of `assess`).
 
-use super::catalogue::{BandSpec, QuantitySpec, Source, Stat, H0, H1};
+use super::catalogue::{BandSpec, CurveGrouping, QuantitySpec, Source, Stat, H0, H1};
 use super::{Record, Section, SectionValue, Signals};
 use crate::classify::{sliding, Classification};
 use crate::config::{AssessmentConfig, CurveDirection};
@@ -11,8 +11,36 @@ use crate::filter::Band;
 use crate::limits::Standard;
 use crate::stats::{self, PercentileDefinition};
 
-/// A labelled instance (bogie, end, wheelset) with one signal, or two (left, right wheel).
-pub(super) type Instance = (String, Vec<Vec<f64>>);
+/// A labelled instance (bogie, end, wheelset, bogie group) with its signals: one, or one per
+/// wheel (left, right of each wheelset in turn) for per-wheel sources.
+#[derive(Clone, Debug)]
+pub(super) struct Instance {
+    /// Instance label, e.g. `ay_bogie1`, `wheelset 1`, `bogie 1`.
+    pub label: String,
+    /// The signals.
+    pub signals: Vec<Vec<f64>>,
+    /// A label per signal: the wheel (`wheelset 1 left`) for per-wheel sources, else `label`.
+    pub parts: Vec<String>,
+}
+
+impl Instance {
+    fn single(label: String, signal: Vec<f64>) -> Self {
+        Instance {
+            parts: vec![label.clone()],
+            label,
+            signals: vec![signal],
+        }
+    }
+
+    /// The same instance with other signals (e.g. filtered).
+    pub(super) fn with_signals(&self, signals: Vec<Vec<f64>>) -> Self {
+        Instance {
+            label: self.label.clone(),
+            signals,
+            parts: self.parts.clone(),
+        }
+    }
+}
 
 /// What the per-section evaluation reads, and its reused buffers.
 pub(super) struct Ctx<'a> {
@@ -28,14 +56,22 @@ pub(super) struct Ctx<'a> {
     pub windows: Vec<(f64, f64)>,
 }
 
-/// Instance signals of a quantity: (label, one or two (left, right) signals, oriented for the
-/// track: Y of the right wheel negated so that "outward of the track" is positive).
-pub(super) fn instances(spec: &QuantitySpec, s: &Signals, lat_sign: f64) -> Vec<Instance> {
+/// Instance signals of a quantity, oriented for the track: lateral signals left-positive, Y of
+/// the right wheel negated so that "outward of the track" is positive. Wheel forces Q are grouped
+/// per bogie (Tables 4.4, 4.5: Qqst and Qmax "per bogie group"), `bogies` giving the bogie of
+/// each wheelset.
+pub(super) fn instances(
+    spec: &QuantitySpec,
+    s: &Signals,
+    lat_sign: f64,
+    bogies: &[usize],
+) -> Vec<Instance> {
     let single = |v: &Vec<(String, Vec<f64>)>, sign: f64| -> Vec<Instance> {
         v.iter()
-            .map(|(n, x)| (n.clone(), vec![x.iter().map(|a| a * sign).collect()]))
+            .map(|(n, x)| Instance::single(n.clone(), x.iter().map(|a| a * sign).collect()))
             .collect()
     };
+    let wheels = |n: &str| vec![format!("{n} left"), format!("{n} right")];
     let mut out = match spec.source {
         Source::BogieLat => single(&s.bogie_lat, lat_sign),
         Source::BodyLat => single(&s.body_lat, lat_sign),
@@ -47,30 +83,52 @@ pub(super) fn instances(spec: &QuantitySpec, s: &Signals, lat_sign: f64) -> Vec<
             .wheelsets
             .iter()
             .map(|(n, w)| {
-                (
+                Instance::single(
                     format!("ΣY {n}"),
-                    vec![w[0]
-                        .iter()
+                    w[0].iter()
                         .zip(&w[1])
                         .map(|(a, b)| (a + b) * lat_sign)
-                        .collect()],
+                        .collect(),
                 )
             })
             .collect(),
-        Source::YWheel | Source::YqWheel | Source::QWheel => s
+        Source::YWheel | Source::YqWheel => s
             .wheelsets
             .iter()
-            .map(|(n, w)| {
-                let sig = match spec.source {
-                    Source::QWheel => vec![w[2].clone(), w[3].clone()],
-                    _ => vec![
-                        w[0].iter().map(|v| v * lat_sign).collect(),
-                        w[1].iter().map(|v| -v * lat_sign).collect(),
-                    ],
-                };
-                (n.clone(), sig)
+            .map(|(n, w)| Instance {
+                label: n.clone(),
+                signals: vec![
+                    w[0].iter().map(|v| v * lat_sign).collect(),
+                    w[1].iter().map(|v| -v * lat_sign).collect(),
+                ],
+                parts: wheels(n),
             })
             .collect(),
+        Source::QWheel => {
+            let nb = bogies.iter().copied().max().unwrap_or(0);
+            (1..=nb)
+                .map(|b| {
+                    let members = s
+                        .wheelsets
+                        .iter()
+                        .zip(bogies)
+                        .filter(|(_, wb)| **wb == b)
+                        .map(|(w, _)| w);
+                    let mut inst = Instance {
+                        label: format!("bogie {b}"),
+                        signals: Vec::new(),
+                        parts: Vec::new(),
+                    };
+                    for (n, w) in members {
+                        inst.signals.push(w[2].clone());
+                        inst.signals.push(w[3].clone());
+                        inst.parts.extend(wheels(n));
+                    }
+                    inst
+                })
+                .filter(|i| !i.signals.is_empty())
+                .collect()
+        }
     };
     if spec.leading_only {
         out.truncate(1);
@@ -171,23 +229,55 @@ impl<'a> Ctx<'a> {
                 quantity: spec.id.into(),
             });
         }
-        Ok(
-            stats::characteristic_values(v, hs, self.c.assessment.percentile, &mut self.scratch)
-                .unwrap_or_default(),
+        Ok(stats::characteristic_values(
+            v,
+            hs,
+            self.c.assessment.percentile,
+            self.c.assessment.percentile_interpolation,
+            &mut self.scratch,
         )
+        .unwrap_or_default())
     }
 
-    /// Characteristic values of one instance in one section, and its zone contributions.
-    pub(super) fn section_value(
+    /// Characteristic values of one instance in one section: one [`SectionValue`] per signal
+    /// used, each with its zone contributions. Per-wheel sources use the outer wheel of each
+    /// wheelset in curves (left-hand curve → right wheel) and every wheel on straight track
+    /// (Table 4.4 "xjk(h2)").
+    pub(super) fn section_values(
+        &mut self,
+        spec: &QuantitySpec,
+        inst: &Instance,
+        sec: &Section,
+        h2: f64,
+    ) -> Result<Vec<SectionValue>> {
+        let curved = sec.zone >= 2;
+        let sel: Vec<usize> = if spec.source.per_wheel() {
+            let outer = usize::from(sec.curve == CurveDirection::Left);
+            (0..inst.signals.len())
+                .filter(|i| !curved || i % 2 == outer)
+                .collect()
+        } else {
+            vec![0]
+        };
+        let mut out = Vec::with_capacity(sel.len());
+        for w in sel {
+            out.push(self.section_value(spec, &inst.parts[w], &inst.signals[w], sec, h2)?);
+        }
+        Ok(out)
+    }
+
+    /// Characteristic values of one signal in one section, and its zone contributions.
+    fn section_value(
         &mut self,
         spec: &QuantitySpec,
         label: &str,
-        sigs: &[Vec<f64>],
+        y: &[f64],
         sec: &Section,
         h2: f64,
     ) -> Result<SectionValue> {
         let curved = sec.zone >= 2;
         let thesis = self.c.assessment.percentile == PercentileDefinition::Thesis;
+        let uic = self.c.assessment.standard == Standard::Uic518;
         let mut sv = SectionValue {
             section: sec.index,
             instance: label.to_string(),
@@ -197,73 +287,58 @@ impl<'a> Ctx<'a> {
             rms: None,
             contributions: Vec::new(),
         };
-        // Per-wheel: pick the outer wheel in curves (left curve → right wheel, index 1).
-        let wheel_sel: Vec<usize> = if spec.source.per_wheel() {
-            if curved {
-                vec![if sec.curve == CurveDirection::Left {
-                    1
-                } else {
-                    0
-                }]
-            } else {
-                vec![0, 1]
-            }
-        } else {
-            vec![0]
-        };
-        for &w in &wheel_sel {
-            let y = &sigs[w];
-            let vals = self.classified(spec, y, sec)?;
-            // Lateral single signals in curves: orient outward-positive. (Per-wheel Y is already
-            // outward of the track, which is outward of the curve for the outer wheel.)
-            let orient = if curved && spec.source.lateral() && !spec.source.per_wheel() {
-                outward_sign(sec.curve)
-            } else {
-                1.0
-            };
-            let vals: Vec<f64> = if orient < 0.0 {
+        let vals = self.classified(spec, y, sec)?;
+        // Directed lateral single signals in curves: orient outward-positive. (Per-wheel Y is
+        // already outward of the track, which is outward of the curve for the outer wheel.)
+        let one_tail = curved && spec.grouping.oriented();
+        let vals: Vec<f64> =
+            if one_tail && !spec.source.per_wheel() && outward_sign(sec.curve) < 0.0 {
                 vals.iter().map(|v| -v).collect()
             } else {
                 vals
             };
-            match spec.stat {
-                Stat::Tails => {
-                    let r = self.pct(&vals, &[H1, h2], spec, sec)?;
-                    sv.x_h1 = Some(r[0]);
-                    sv.x_h2 = Some(r[1]);
+        // UIC 518 writes the left-hand-curve entry as |xj(h1)| (|xj2(h0)| for Yqst, Table
+        // 4.5): the absolute value of the outward-oriented x(h2) (x(h0)). EN 14363 (Table 4.4)
+        // keeps the sign.
+        let abs_left = curved
+            && spec.grouping == CurveGrouping::Outward
+            && uic
+            && sec.curve == CurveDirection::Left;
+        let tail = |v: f64| if abs_left { v.abs() } else { v };
+        match spec.stat {
+            Stat::Tails => {
+                let r = self.pct(&vals, &[H1, h2], spec, sec)?;
+                sv.x_h1 = Some(r[0]);
+                sv.x_h2 = Some(r[1]);
+                if one_tail {
+                    sv.contributions.push(tail(r[1]));
+                } else {
                     // EN 14363: x(h1)·(−1); UIC 518 and the thesis definition: |x(h1)|.
-                    let low = if thesis || self.c.assessment.standard == Standard::Uic518 {
-                        r[0].abs()
-                    } else {
-                        -r[0]
-                    };
-                    if !curved || !spec.source.lateral() {
-                        sv.contributions.push(r[1]);
-                        sv.contributions.push(low);
-                    } else {
-                        sv.contributions.push(r[1]);
-                    }
+                    let low = if thesis || uic { r[0].abs() } else { -r[0] };
+                    sv.contributions.push(r[1]);
+                    sv.contributions.push(low);
                 }
-                Stat::Upper => {
-                    let r = self.pct(&vals, &[h2], spec, sec)?;
-                    sv.x_h2 = Some(r[0]);
-                    sv.contributions.push(r[0]);
-                }
-                Stat::Median => {
-                    let r = self.pct(&vals, &[H0], spec, sec)?;
-                    sv.x_h0 = Some(r[0]);
-                    sv.contributions.push(r[0]);
-                }
-                Stat::SectionRms => {
-                    let r = stats::rms(&vals);
-                    sv.rms = Some(r);
-                    sv.contributions.push(r);
-                }
-                Stat::MaxWindow => {
-                    let m = vals.iter().cloned().fold(0.0, f64::max);
-                    sv.rms = Some(m);
-                    sv.contributions.push(m);
-                }
+            }
+            Stat::Upper => {
+                let r = self.pct(&vals, &[h2], spec, sec)?;
+                sv.x_h2 = Some(r[0]);
+                sv.contributions.push(tail(r[0]));
+            }
+            Stat::Median => {
+                let r = self.pct(&vals, &[H0], spec, sec)?;
+                sv.x_h0 = Some(r[0]);
+                sv.contributions.push(tail(r[0]));
+            }
+            Stat::SectionRms => {
+                let r = stats::rms(&vals);
+                sv.rms = Some(r);
+                sv.contributions.push(r);
+            }
+            Stat::MaxWindow => {
+                // Window rms values are non-negative and undirected (Tables 4.4, 4.5).
+                let m = vals.iter().cloned().fold(0.0, f64::max);
+                sv.rms = Some(m);
+                sv.contributions.push(m);
             }
         }
         Ok(sv)

@@ -3,19 +3,30 @@
 //! → decisions.
 //!
 //! # Grouping and sign conventions (Tables 4.4, 4.5, 5.1)
+//! Each catalogue row says how curved sections contribute (`CurveGrouping`):
 //! * Zone 1 (straight, very large radius): for two-sided quantities both tails of each section
 //!   are pooled: x(h2) and x(h1)·(−1) (EN 14363) = |x(h1)| (UIC 518).
-//! * Zones 2–4 (curves): one tail per section. EN 14363 takes x(h2) in left-hand and x(h1)·(−1)
-//!   in right-hand curves; UIC 518 mirrors that (x(h2) right, |x(h1)| left) — the two standards
-//!   orient the lateral axis oppositely, and both pick the tail *towards the outside of the
-//!   curve*, where cant deficiency pushes ΣY, ÿ*qst and the flange forces. railsim therefore turns
-//!   every lateral signal outward-positive in each curved section (using
-//!   `assessment.lateral_positive`) and takes x(h2), which is each standard's rule in its own
-//!   axis convention. Per-wheel quantities (Y/Q, Yqst, Qqst, Qmax) use the outer wheel in curves,
-//!   with Y oriented outward of the track (left rail +n, right rail −n).
-//! * Vertical quantities (z̈*) pool both tails in every zone.
+//! * Zones 2–4 (curves), one-tail quantities (ΣY, Y/Q, H, ÿ+S, ÿ*S, Yqst): EN 14363 takes x(h2)
+//!   in left-hand and x(h1)·(−1) in right-hand curves; UIC 518 mirrors that (x(h2) right,
+//!   |x(h1)| left) — the two standards orient the lateral axis oppositely, and both pick the
+//!   tail *towards the outside of the curve*, where cant deficiency pushes ΣY, ÿ*qst and the
+//!   flange forces. railsim therefore turns every such lateral signal outward-positive in each
+//!   curved section (using `assessment.lateral_positive`) and takes x(h2), which is each
+//!   standard's rule in its own axis convention; under UIC 518 the left-hand-curve value is
+//!   |x(h2)| of the oriented signal, the table's |x(h1)|. Per-wheel quantities (Y/Q, Yqst, Qqst,
+//!   Qmax) use the outer wheel of each wheelset in curves, with Y oriented outward of the track
+//!   (left rail +n, right rail −n).
+//! * ÿ*qst: outward-oriented median, signed under both standards (no |·| in the tables).
+//! * z̈*S, z̈*q and ÿ*q pool both tails in every zone ("per end group: xj(h2) and |xj(h1)|" for
+//!   all zones), without orientation.
+//! * rms values (the instability criterion, sÿ*q, sz̈*q) have no direction and are never
+//!   oriented.
 //! * The zone value per group j is x̄ + k·s over its section values; the assessed value is the
-//!   largest over the groups. The instability rms takes the largest window value (k = "−").
+//!   largest over the groups. Groups are the bogies, ends and wheelsets of the tables; Qqst and
+//!   Qmax are grouped per bogie (`[[channels.wheelsets]] bogie`). The instability rms takes the
+//!   largest window value (k = "−").
+//! * The Y/Q recalculation of §4.2.1.2 decides only in the zones its 300–500 m sections come
+//!   from; the other zones keep the (Y/Q)max decision.
 //!
 //! # Layout
 //! `catalogue` (the quantity table), `record` (loading the CSV), `sections` (track sections),
@@ -160,6 +171,7 @@ pub fn assess_record(c: &AssessmentConfig, rec: &Record) -> Result<Assessment> {
             zones: zones_out,
             sections: svals,
             notes: qnotes,
+            replaces_zones: Vec::new(),
         };
         // Y/Q recalculation rule of §4.2.1.2.
         if spec.id == "y_over_q" && qr.zones.iter().any(|z| z.value > z.limit) {
@@ -180,6 +192,7 @@ pub fn assess_record(c: &AssessmentConfig, rec: &Record) -> Result<Assessment> {
         standard: c.assessment.standard,
         method: c.assessment.method,
         percentile: c.assessment.percentile,
+        percentile_interpolation: c.assessment.percentile_interpolation,
         filter_phase: crate::filter::FilterPhase::describe(
             c.filter.phase,
             c.filter.zero_phase_cutoff,
@@ -218,11 +231,11 @@ fn instability_frequency(
             let src = specs.iter().find(|s| s.band == BandSpec::AroundF0);
             match src {
                 Some(s) => {
-                    let inst = instances(s, &rec.signals, lat_sign);
+                    let inst = instances(s, &rec.signals, lat_sign, &c.wheelset_bogies());
                     let nseg = (8.0 * rec.fs) as usize;
                     let mut best: Option<(f64, f64)> = None;
-                    for (_, sig) in &inst {
-                        let psd = spectrum::welch(&sig[0], rec.fs, nseg);
+                    for i in &inst {
+                        let psd = spectrum::welch(&i.signals[0], rec.fs, nseg);
                         let [lo, hi] = c.instability.search_band_hz;
                         if let Some(f) = spectrum::dominant_frequency(
                             &psd,
@@ -267,14 +280,14 @@ fn filter_quantity(
     work: &mut Vec<f64>,
 ) -> Result<Cached> {
     let mut cnotes: Vec<String> = Vec::new();
-    let inst = instances(spec, &rec.signals, lat_sign);
+    let inst = instances(spec, &rec.signals, lat_sign, &c.wheelset_bogies());
     let (filter_text, filtered): (String, Vec<Instance>) = match band {
         None => {
             cnotes.push("f0 = 0: no instability; the f0 band-pass gives an empty signal and the criterion is 0 (thesis §5.2.2.1)".into());
             (
                 "f0 ± 2 Hz band-pass: not applicable (no instability)".into(),
                 inst.iter()
-                    .map(|(l, s)| (l.clone(), s.iter().map(|v| vec![0.0; v.len()]).collect()))
+                    .map(|i| i.with_signals(i.signals.iter().map(|v| vec![0.0; v.len()]).collect()))
                     .collect(),
             )
         }
@@ -287,9 +300,9 @@ fn filter_quantity(
                 rec.fs,
             )?;
             let mut out = Vec::new();
-            for (l, sigs) in &inst {
+            for i in &inst {
                 let mut fs_sigs = Vec::new();
-                for s in sigs {
+                for s in &i.signals {
                     let y = match f.phase {
                         crate::filter::FilterPhase::Causal => f.sos.filter_causal(s),
                         crate::filter::FilterPhase::ZeroPhase => {
@@ -300,7 +313,7 @@ fn filter_quantity(
                     };
                     fs_sigs.push(y);
                 }
-                out.push((l.clone(), fs_sigs));
+                out.push(i.with_signals(fs_sigs));
             }
             (f.describe(), out)
         }
@@ -316,9 +329,9 @@ fn filter_quantity(
         )?;
         let q0 = c.vehicle.static_axle_load_n / 2.0;
         let mut out = Vec::new();
-        for ((l, ys), (_, w)) in filtered.into_iter().zip(rec.signals.wheelsets.iter()) {
+        for (i, (_, w)) in filtered.into_iter().zip(rec.signals.wheelsets.iter()) {
             let mut r = Vec::new();
-            for (side, y) in ys.iter().enumerate() {
+            for (side, y) in i.signals.iter().enumerate() {
                 let q = qf.apply(&w[2 + side])?;
                 r.push(
                     y.iter()
@@ -327,20 +340,23 @@ fn filter_quantity(
                         .collect(),
                 );
             }
-            out.push((l, r));
+            out.push(i.with_signals(r));
         }
         cnotes.push("Y/Q = filtered Y / filtered Q, Q floored at 1 % of Q0 (wheel lift)".into());
         out
     } else {
         filtered
     };
-    let raw_plot = inst
-        .first()
-        .map(|(l, raw)| (l.clone(), decimate(&rec.distance, &raw[0], 1600)));
+    let raw_plot = inst.first().map(|i| {
+        (
+            i.label.clone(),
+            decimate(&rec.distance, &i.signals[0], 1600),
+        )
+    });
     drop(inst);
     let fil_plot = filtered
         .first()
-        .map(|(_, f)| decimate(&rec.distance, &f[0], 1600).1);
+        .map(|i| decimate(&rec.distance, &i.signals[0], 1600).1);
     Ok(Cached {
         key: (spec.source, band),
         filter_text,
@@ -373,12 +389,13 @@ fn zone_result(
         }
     };
     let mut best: Option<ZoneResult> = None;
-    for (label, sigs) in filtered.iter() {
+    for inst in filtered.iter() {
         let mut contrib = Vec::new();
         for sec in zsecs {
-            let sv = ctx.section_value(spec, label, sigs, sec, H2)?;
-            contrib.extend_from_slice(&sv.contributions);
-            svals.push(sv);
+            for sv in ctx.section_values(spec, inst, sec, H2)? {
+                contrib.extend_from_slice(&sv.contributions);
+                svals.push(sv);
+            }
         }
         let (m, s) = stats::mean_std(&contrib);
         let value = if spec.stat == Stat::MaxWindow {
@@ -391,7 +408,7 @@ fn zone_result(
         let zr = ZoneResult {
             zone,
             sections: zsecs.len(),
-            instance: label.clone(),
+            instance: inst.label.clone(),
             mean: m,
             std: s,
             k: spec.k,

@@ -42,17 +42,32 @@ pub(super) fn yq_recalculation(
             zones: Vec::new(),
             sections: Vec::new(),
             notes,
+            replaces_zones: Vec::new(),
         }));
     }
+    // The alternative zone stands in for the test zones its sections come from (zones 3–4 with
+    // the default boundaries); the zones without such sections keep their own decision.
+    let mut replaces_zones: Vec<u8> = secs.iter().map(|s| s.zone).collect();
+    replaces_zones.sort_unstable();
+    replaces_zones.dedup();
+    notes.push(format!(
+        "the recalculated value decides (Y/Q)max in zone(s) {}",
+        replaces_zones
+            .iter()
+            .map(|z| z.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
     let mut best: Option<ZoneResult> = None;
     let mut svals = Vec::new();
     let t = stats::student_t_quantile((secs.len() - 2) as f64, 0.95);
-    for (label, sigs) in filtered {
+    for inst in filtered {
         let mut contrib = Vec::new();
         for sec in &secs {
-            let sv = ctx.section_value(spec, label, sigs, sec, H_RECALC)?;
-            contrib.extend_from_slice(&sv.contributions);
-            svals.push(sv);
+            for sv in ctx.section_values(spec, inst, sec, H_RECALC)? {
+                contrib.extend_from_slice(&sv.contributions);
+                svals.push(sv);
+            }
         }
         let (m, s) = stats::mean_std(&contrib);
         let value = m + t * s;
@@ -65,7 +80,7 @@ pub(super) fn yq_recalculation(
         let zr = ZoneResult {
             zone: 0,
             sections: secs.len(),
-            instance: label.clone(),
+            instance: inst.label.clone(),
             mean: m,
             std: s,
             k: t,
@@ -89,6 +104,7 @@ pub(super) fn yq_recalculation(
         zones: best.into_iter().collect(),
         sections: svals,
         notes,
+        replaces_zones,
     }))
 }
 
@@ -159,10 +175,13 @@ pub(super) fn uic_track_loading_extras(
                     &yo[i0..i1],
                     &[H0],
                     c.assessment.percentile,
+                    c.assessment.percentile_interpolation,
                     &mut ctx.scratch,
                 )
                 .map(|r| r[0])
                 .unwrap_or(0.0);
+                // (Yqst)i as the Yqst entry of Table 4.5 reads it: |xj2(h0)| in left-hand curves.
+                let med = if outer_is_right { med.abs() } else { med };
                 let n = (i1 - i0).max(1) as f64;
                 let yq_inner = (yi[i0..i1]
                     .iter()
@@ -210,6 +229,7 @@ pub(super) fn uic_track_loading_extras(
             classification: yqst.classification.clone(),
             zones: zones.clone(),
             sections: Vec::new(),
+            replaces_zones: yqst.zones.iter().map(|z| z.zone).collect(),
             notes: vec![format!("UIC 518 recalculation (§4.2.2.1): (Yqst)i − 50 kN·[(Y/Q)ir − 0.4] where the inner-rail mean |Y/Q| > 0.4{}; both results are reported", if recalculated_any { "" } else { " (no section exceeded 0.4)" })],
         });
     }
@@ -257,7 +277,7 @@ pub(super) fn uic_track_loading_extras(
             });
         }
         if !bz.is_empty() {
-            quantities.push(QuantityResult { id: "bqst".into(), symbol: "Bqst".into(), category: Category::TrackLoading, unit: "N".into(), filter: yqst.filter.clone(), classification: "from Yqst and Qqst zone values".into(), zones: bz, sections: Vec::new(), notes: vec!["Bqst = Yqst + 0.83·Qqst + [a − (30 + 10500/Rm)] kN, a = 53.3 (zone 3) / 67.5 (zone 4) [unverified reconstruction of eq. 4.18]".into()] });
+            quantities.push(QuantityResult { id: "bqst".into(), symbol: "Bqst".into(), category: Category::TrackLoading, unit: "N".into(), filter: yqst.filter.clone(), classification: "from Yqst and Qqst zone values".into(), zones: bz, sections: Vec::new(), replaces_zones: Vec::new(), notes: vec!["Bqst = Yqst + 0.83·Qqst + [a − (30 + 10500/Rm)] kN, a = 53.3 (zone 3) / 67.5 (zone 4) [unverified reconstruction of eq. 4.18]".into()] });
         }
     }
     Ok(())

@@ -3,7 +3,7 @@
 use super::{Category, Section};
 use crate::config::Method;
 use crate::limits::Standard;
-use crate::stats::PercentileDefinition;
+use crate::stats::{PercentileDefinition, PercentileInterpolation};
 use serde::Serialize;
 
 /// One section's characteristic values of one instance.
@@ -73,6 +73,10 @@ pub struct QuantityResult {
     pub sections: Vec<SectionValue>,
     /// Remarks (recalculations, reduced limits, skipped zones).
     pub notes: Vec<String>,
+    /// For a recalculation (`<id>_recalculated`): the zones of quantity `<id>` whose decision it
+    /// replaces (§4.2.1.2: the zones the 300–500 m sections come from; §4.2.2.1: all). Empty for
+    /// other quantities.
+    pub replaces_zones: Vec<u8>,
 }
 
 impl QuantityResult {
@@ -117,6 +121,8 @@ pub struct Assessment {
     pub method: Method,
     /// Percentile definition.
     pub percentile: PercentileDefinition,
+    /// Percentile interpolation (standard definition).
+    pub percentile_interpolation: PercentileInterpolation,
     /// Filter phase text.
     pub filter_phase: String,
     /// f0 used [Hz] and how it was found.
@@ -140,24 +146,26 @@ pub struct Assessment {
 }
 
 impl Assessment {
-    /// Overall decision of one category (None if no quantity in it).
+    /// Overall decision of one category (None if no quantity in it). Every zone decides, except
+    /// the zones a recalculation replaces ([`QuantityResult::replaces_zones`]): there the
+    /// recalculated result decides; both stay in the reports.
     pub fn category_decision(&self, cat: Category) -> Option<bool> {
-        // A quantity with a `<id>_recalculated` companion (§4.2.1.2, §4.2.2.1) is decided by the
-        // recalculated result; both stay in the reports.
-        let has_recalc = |id: &str| {
+        let replaced = |id: &str| -> &[u8] {
             self.quantities
                 .iter()
-                .any(|r| r.id == format!("{id}_recalculated") && !r.zones.is_empty())
+                .find(|r| r.id == format!("{id}_recalculated") && !r.zones.is_empty())
+                .map_or(&[], |r| r.replaces_zones.as_slice())
         };
-        let qs: Vec<&QuantityResult> = self
-            .quantities
-            .iter()
-            .filter(|q| q.category == cat && !q.zones.is_empty() && !has_recalc(&q.id))
-            .collect();
-        if qs.is_empty() {
-            return None;
+        let mut any = false;
+        let mut ok = true;
+        for q in self.quantities.iter().filter(|q| q.category == cat) {
+            let skip = replaced(&q.id);
+            for z in q.zones.iter().filter(|z| !skip.contains(&z.zone)) {
+                any = true;
+                ok &= z.value <= z.limit;
+            }
         }
-        Some(qs.iter().all(|q| quantity_approved(q)))
+        any.then_some(ok)
     }
     /// Overall decision: all categories approved.
     pub fn approved(&self) -> bool {
@@ -172,7 +180,85 @@ impl Assessment {
     }
 }
 
-/// A quantity passes when every zone passes.
-fn quantity_approved(q: &QuantityResult) -> bool {
-    q.zones.iter().all(|z| z.value <= z.limit)
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn zone(zone: u8, value: f64) -> ZoneResult {
+        ZoneResult {
+            zone,
+            sections: 4,
+            instance: "wheelset 1".into(),
+            mean: value,
+            std: 0.0,
+            k: 3.0,
+            value,
+            limit: 0.8,
+            ratio: value / 0.8,
+            decision: String::new(),
+            band: String::new(),
+        }
+    }
+
+    fn quantity(id: &str, zones: Vec<ZoneResult>, replaces_zones: Vec<u8>) -> QuantityResult {
+        QuantityResult {
+            id: id.into(),
+            symbol: id.into(),
+            category: Category::Safety,
+            unit: "-".into(),
+            filter: String::new(),
+            classification: String::new(),
+            zones,
+            sections: Vec::new(),
+            notes: Vec::new(),
+            replaces_zones,
+        }
+    }
+
+    fn assessment(quantities: Vec<QuantityResult>) -> Assessment {
+        Assessment {
+            standard: Standard::En14363,
+            method: Method::Normal,
+            percentile: PercentileDefinition::Standard,
+            percentile_interpolation: PercentileInterpolation::Linear,
+            filter_phase: String::new(),
+            f0_hz: 0.0,
+            f0_source: String::new(),
+            fs: 200.0,
+            sections: Vec::new(),
+            quantities,
+            comfort: ComfortResult::default(),
+            plots: Vec::new(),
+            notes: Vec::new(),
+            g: 9.81,
+        }
+    }
+
+    /// §4.2.1.2: the recalculated Y/Q decides in the zones it replaces, and only there.
+    #[test]
+    fn recalculation_decides_only_in_the_zones_it_replaces() {
+        let recalc = quantity("y_over_q_recalculated", vec![zone(0, 0.7)], vec![3, 4]);
+        // Over the limit in zone 3 only: the passing recalculation decides there.
+        let a = assessment(vec![
+            quantity("y_over_q", vec![zone(1, 0.5), zone(3, 0.9)], Vec::new()),
+            recalc.clone(),
+        ]);
+        assert_eq!(a.category_decision(Category::Safety), Some(true));
+        // Over the limit on straight track: not replaced.
+        let a = assessment(vec![
+            quantity("y_over_q", vec![zone(1, 0.9), zone(3, 0.5)], Vec::new()),
+            recalc,
+        ]);
+        assert_eq!(a.category_decision(Category::Safety), Some(false));
+        // A failing recalculation fails.
+        let a = assessment(vec![
+            quantity("y_over_q", vec![zone(3, 0.9)], Vec::new()),
+            quantity("y_over_q_recalculated", vec![zone(0, 0.85)], vec![3]),
+        ]);
+        assert_eq!(a.category_decision(Category::Safety), Some(false));
+        assert_eq!(
+            assessment(Vec::new()).category_decision(Category::Safety),
+            None
+        );
+    }
 }
