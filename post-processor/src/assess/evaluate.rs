@@ -105,15 +105,17 @@ pub(super) fn instances(
             })
             .collect(),
         Source::QWheel => {
-            let nb = bogies.iter().copied().max().unwrap_or(0);
+            // A record with more wheelsets than `bogies` names: the default pairs for the rest.
+            let bogie_of = |i: usize| bogies.get(i).copied().unwrap_or(i / 2 + 1);
+            let nb = (0..s.wheelsets.len()).map(bogie_of).max().unwrap_or(0);
             (1..=nb)
                 .map(|b| {
                     let members = s
                         .wheelsets
                         .iter()
-                        .zip(bogies)
-                        .filter(|(_, wb)| **wb == b)
-                        .map(|(w, _)| w);
+                        .enumerate()
+                        .filter(|(i, _)| bogie_of(*i) == b)
+                        .map(|(_, w)| w);
                     let mut inst = Instance {
                         label: format!("bogie {b}"),
                         signals: Vec::new(),
