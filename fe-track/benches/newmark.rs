@@ -5,11 +5,11 @@
 //!
 //! Run: `cargo bench -p fe-track --bench newmark` (plain `main`, no criterion).
 
-use fe_track::assembly::System;
-use fe_track::mesh::Mesh;
-use fe_track::model::{build_geometry, read_track_file, TrackModel};
-use fe_track::moving::{MovingLoad, MovingLoads};
-use fe_track::newmark::{Newmark, NewmarkParams};
+use fe_track::Mesh;
+use fe_track::System;
+use fe_track::{build_geometry, read_track_file, TrackModel};
+use fe_track::{MovingLoad, MovingLoads};
+use fe_track::{Newmark, NewmarkParams};
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Instant;

@@ -9,9 +9,9 @@
 //! `FULL_STEPS` (default 40) and `WINDOW_STEPS` (default 3000).
 
 use coupling::ContactLoad;
-use fe_track::fe_case::load_fe_case;
-use fe_track::moving::MovingLoads;
-use fe_track::newmark::{Newmark, NewmarkParams};
+use fe_track::load_fe_case;
+use fe_track::MovingLoads;
+use fe_track::{Newmark, NewmarkParams};
 use std::path::PathBuf;
 use std::time::Instant;
 

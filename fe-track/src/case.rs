@@ -125,3 +125,21 @@ pub fn read_case<B: DeserializeOwned>(path: &Path, kind: &str) -> Result<CaseFil
         inputs,
     })
 }
+
+/// The case name from the header, or the file stem.
+pub fn case_name(path: &Path) -> String {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| toml::from_str::<toml::Table>(&t).ok())
+        .and_then(|t| {
+            t.get("case")
+                .and_then(|c| c.get("name"))
+                .and_then(|n| n.as_str())
+                .map(str::to_owned)
+        })
+        .unwrap_or_else(|| {
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "case".into())
+        })
+}

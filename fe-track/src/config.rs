@@ -11,6 +11,16 @@
 //! Kz/Cz, `torsion` = Kt/Ct (about the longitudinal axis), `pitch` = Kry/Cry ("vertical
 //! rotation", about the lateral axis), `yaw` = Krz/Crz ("transversal rotation", about the vertical
 //! axis). Rotational coefficients are in N·m/rad and N·m·s/rad (the thesis prints N/m).
+//!
+//! The tables that a `railsim fe` case and the `[track.cosim]` table share live here too, below
+//! the modules that consume them: the moving-window parameters ([`WindowParams`]) and the
+//! fixed-point output points ([`OutputSpec`]).
+
+mod output;
+mod window;
+
+pub use output::{check_points, OutputSpec, RailOutputPoint, SleeperOutputPoint};
+pub use window::WindowParams;
 
 use crate::error::{FeError, Result};
 use serde::{Deserialize, Serialize};
@@ -45,7 +55,7 @@ pub struct TrackConfig {
     #[serde(default)]
     pub output: OutputConfig,
     /// Settings of the FE side of a co-simulation (`[track.cosim]`): the moving window and the
-    /// fixed-point histories. Read only by co-simulation runs ([`crate::cosim`]); `railsim fe`
+    /// fixed-point histories. Read only by co-simulation runs (the `cosim` module); `railsim fe`
     /// takes these from its case file (`[solver.window]`, `[output]`). Default: none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cosim: Option<CosimConfig>,
@@ -56,14 +66,14 @@ pub struct TrackConfig {
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CosimConfig {
-    /// Moving active window (`[track.cosim.window]`, fields of
-    /// [`crate::window::WindowParams`]); absent = full domain.
+    /// Moving active window (`[track.cosim.window]`); absent = full domain.
     #[serde(default)]
-    pub window: Option<crate::window::WindowParams>,
+    pub window: Option<WindowParams>,
     /// Fixed-point histories (`[track.cosim.output]`): `rail_history.csv` and
-    /// `sleeper_history.csv` with the columns of `railsim fe` ([`crate::history`]).
+    /// `sleeper_history.csv` with the columns of `railsim fe`, a row every `every` converged
+    /// coupling windows; `vtk_every` must be 0.
     #[serde(default)]
-    pub output: crate::history::HistorySpec,
+    pub output: OutputSpec,
 }
 
 /// Where the rail geometry comes from.
@@ -452,7 +462,7 @@ impl Check<'_> {
 impl TrackConfig {
     /// Check every field; `file` names the source in the error. Geometry-dependent checks
     /// (segment lengths vs. track length, sleeper vs. rail spacing) are done by
-    /// [`crate::mesh::Mesh::build`], which knows the geometry.
+    /// [`crate::Mesh::build`], which knows the geometry.
     pub fn validate(&self, file: &str) -> Result<()> {
         let c = Check { file };
         match &self.geometry {
@@ -606,6 +616,13 @@ impl TrackConfig {
                 w.validate(file, "track.cosim.window")?;
             }
             cs.output.validate(file, "track.cosim.output")?;
+            if cs.output.vtk_every != 0 {
+                return Err(FeError::config(
+                    file,
+                    "track.cosim.output.vtk_every",
+                    "the co-simulation writes no VTK frames: expected 0 (or no entry)",
+                ));
+            }
         }
         Ok(())
     }

@@ -42,7 +42,8 @@
 //! config's `[track.geometry]` ([`shm_protocol::geometry`]); the vehicle side computes it from
 //! the same file.
 
-use crate::history::{resolve_points, HistorySpec, HistoryWriter};
+use crate::config::OutputSpec;
+use crate::history::{resolve_points, HistoryWriter};
 use crate::model::{read_track_file, TrackModel};
 use crate::newmark::{Checkpoint, Newmark, NewmarkParams};
 use coupling::{ContactLoad, RailKinematics, RailPoint};
@@ -122,7 +123,7 @@ pub struct FeTrackSide {
     out_path: Option<PathBuf>,
     max_abs_z: f64,
     out_dir: Option<PathBuf>,
-    history_spec: HistorySpec,
+    history_spec: OutputSpec,
     history_nodes: Vec<usize>,
     history: Option<HistoryWriter>,
 }

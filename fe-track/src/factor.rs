@@ -16,7 +16,7 @@ use faer::{Conj, MatMut, Par, Side};
 #[serde(rename_all = "snake_case")]
 pub enum FactorKind {
     /// faer's flop-ratio heuristic (default; it picks the simplicial factor for the track
-    /// matrices, whose solves measured faster than the supernodal ones here).
+    /// matrices; the `newmark` benchmark reports which variant was chosen).
     #[default]
     Auto,
     /// Column-by-column (scalar) factor.

@@ -1,21 +1,25 @@
 //! `railsim fe`: a standalone moving-load run (thesis §3.5.2, Case 1) as a library function.
 //!
 //! Outputs in the run folder: `rail_history.csv` and `sleeper_history.csv` (displacement and
-//! velocity at the chosen points, as in Figs. 3.21–3.28; columns in [`crate::history`]),
+//! velocity at the chosen points, as in Figs. 3.21–3.28; columns in the `history` module),
 //! `loads.csv` (the applied loads), `track.pvd` + `vtk/track_NNNNNN.vtu` (deformed track every
 //! `vtk_every` steps), `mesh.json`, `summary.json` and `manifest.json`.
 //!
-//! With `[solver.window]` ([`crate::window::WindowParams`]) only a moving window around the
+//! With `[solver.window]` ([`crate::WindowParams`]) only a moving window around the
 //! loads is integrated; the rest of the track is held in its static gravity state, which is
 //! what probes there report.
 
-use crate::case::{read_case, CaseFile};
+use crate::case::{case_name, read_case, CaseFile};
+use crate::config::OutputSpec;
 use crate::error::{FeError, Result};
-use crate::history::HistoryWriter;
+use crate::history::{resolve_points, HistoryWriter, RAIL_HISTORY_CSV, SLEEPER_HISTORY_CSV};
+use crate::mesh::NodeKind;
 use crate::model::TrackModel;
 use crate::moving::{MovingLoad, MovingLoads};
 use crate::newmark::{Newmark, NewmarkParams};
 use crate::statics::node_values;
+use crate::vtk::{write_pvd, write_vtu};
+use crate::window::WindowStats;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::Write as _;
@@ -62,41 +66,6 @@ pub enum InitialState {
     Rest,
 }
 
-pub use crate::history::{RailOutputPoint, SleeperOutputPoint};
-
-/// The `[output]` table.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct OutputSpec {
-    /// Rail points for `rail_history.csv`.
-    #[serde(default)]
-    pub rail_points: Vec<RailOutputPoint>,
-    /// Sleeper points for `sleeper_history.csv`.
-    #[serde(default)]
-    pub sleeper_points: Vec<SleeperOutputPoint>,
-    /// Write a history row every k steps (≥ 1, default 1).
-    #[serde(default = "one")]
-    pub every: u64,
-    /// Write a VTK frame every k steps (0 = never, default 0).
-    #[serde(default)]
-    pub vtk_every: u64,
-}
-
-fn one() -> u64 {
-    1
-}
-
-impl Default for OutputSpec {
-    fn default() -> Self {
-        OutputSpec {
-            rail_points: Vec::new(),
-            sleeper_points: Vec::new(),
-            every: 1,
-            vtk_every: 0,
-        }
-    }
-}
-
 /// A validated `fe` case.
 #[derive(Debug)]
 pub struct FeCase {
@@ -133,9 +102,7 @@ pub fn load_fe_case(path: &Path) -> Result<FeCase> {
             "shorter than one time step",
         ));
     }
-    if b.output.every == 0 {
-        return Err(FeError::config(&f, "output.every", "expected ≥ 1"));
-    }
+    b.output.validate(&f, "output")?;
     for (i, w) in b.load_time_factor.windows(2).enumerate() {
         if w[1][0].partial_cmp(&w[0][0]) != Some(std::cmp::Ordering::Greater) {
             return Err(FeError::config(
@@ -197,7 +164,7 @@ pub fn load_fe_case(path: &Path) -> Result<FeCase> {
             }
         }
     }
-    let sleeper_nodes = crate::history::resolve_points(
+    let sleeper_nodes = resolve_points(
         &model.mesh,
         &b.output.rail_points,
         &b.output.sleeper_points,
@@ -286,14 +253,14 @@ pub struct FeReport {
     /// Where and when the sleeper maxima occurred (x, y, z).
     pub sleeper_max_at: [ExtremeAt; 3],
     /// Moving-window counters (`None`: full domain).
-    pub window: Option<crate::newmark::WindowStats>,
+    pub window: Option<WindowStats>,
     /// Wall time of the time loop [s].
     pub loop_seconds: f64,
 }
 
 /// Run an `fe` case into `out`.
 pub fn run_fe_case(path: &Path, out: &Path) -> Result<FeReport> {
-    let mut rd = run_output::RunDir::create(out, "fe", &crate::static_case::case_name(path))?;
+    let mut rd = run_output::RunDir::create(out, "fe", &case_name(path))?;
     rd.phase("build");
     let case = match load_fe_case(path) {
         Ok(c) => c,
@@ -339,8 +306,8 @@ impl Extremes {
         for (i, node) in mesh.nodes.iter().enumerate() {
             let u = node_values(sys, nm.displacement(), i);
             let (m, s, index) = match node.kind {
-                crate::mesh::NodeKind::Rail { rail, s } => (&mut self.rail, s, rail),
-                crate::mesh::NodeKind::Sleeper { sleeper, index } => {
+                NodeKind::Rail { rail, s } => (&mut self.rail, s, rail),
+                NodeKind::Sleeper { sleeper, index } => {
                     (&mut self.sleeper, mesh.sleepers[sleeper as usize].s, index)
                 }
             };
@@ -420,7 +387,7 @@ fn run_inner(case: FeCase, rd: &mut run_output::RunDir) -> Result<FeReport> {
         }
         if body.output.vtk_every > 0 && (n % body.output.vtk_every == 0 || n == steps) {
             let name = format!("vtk/track_{n:06}.vtu");
-            crate::vtk::write_vtu(
+            write_vtu(
                 &rd.file(&name),
                 &nm.model().mesh,
                 &nm.model().system,
@@ -435,11 +402,11 @@ fn run_inner(case: FeCase, rd: &mut run_output::RunDir) -> Result<FeReport> {
     rd.phase("write");
     hist.flush()?;
     ld_csv.flush().map_err(io_err(&lp))?;
-    rd.add_output(crate::history::RAIL_HISTORY_CSV);
-    rd.add_output(crate::history::SLEEPER_HISTORY_CSV);
+    rd.add_output(RAIL_HISTORY_CSV);
+    rd.add_output(SLEEPER_HISTORY_CSV);
     rd.add_output("loads.csv");
     if !pvd.is_empty() {
-        crate::vtk::write_pvd(&rd.file("track.pvd"), &pvd)?;
+        write_pvd(&rd.file("track.pvd"), &pvd)?;
         rd.add_output("track.pvd");
     }
     let mut s = BTreeMap::new();

@@ -1,6 +1,7 @@
 //! Fixed-point time histories of the rails and sleepers (thesis Figs. 3.21–3.28), written the
-//! same way by `railsim fe` ([`crate::fe_case`]) and by the co-simulation FE side
-//! ([`crate::cosim`]), so that Case 1 and Cases 2–3 compare point for point.
+//! same way by `railsim fe` (the `fe_case` module) and by the co-simulation FE side (the `cosim`
+//! module), so that Case 1 and Cases 2–3 compare point for point. The points and the cadence
+//! are an [`crate::OutputSpec`].
 //!
 //! Files and columns (all values total = static + dynamic, global frame, SI):
 //! * `rail_history.csv`: `time_s`, then per rail point
@@ -11,12 +12,12 @@
 //!
 //! `S` is printed with Rust's shortest round-trip formatting (`40`, `180.5`).
 
+use crate::config::{check_points, RailOutputPoint, SleeperOutputPoint};
 use crate::error::{FeError, Result};
 use crate::mesh::Mesh;
 use crate::newmark::Newmark;
 use crate::statics::node_values;
 use coupling::RailPoint;
-use serde::{Deserialize, Serialize};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -24,116 +25,6 @@ use std::path::{Path, PathBuf};
 pub const RAIL_HISTORY_CSV: &str = "rail_history.csv";
 /// File name of the sleeper histories.
 pub const SLEEPER_HISTORY_CSV: &str = "sleeper_history.csv";
-
-/// A rail output point.
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct RailOutputPoint {
-    /// Rail 0 (left) or 1 (right).
-    pub rail: u32,
-    /// Centreline arc length [m], on the meshed rail.
-    pub s: f64,
-}
-
-/// A sleeper output point: the sleeper nearest `s`, node `node` (0 left end … 6 right end).
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct SleeperOutputPoint {
-    /// Centreline arc length [m].
-    pub s: f64,
-    /// Node index on the sleeper, 0..=6 (1 and 5 are the rail seats).
-    pub node: u32,
-}
-
-/// The history points of a co-simulation FE side (`[track.cosim.output]`).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct HistorySpec {
-    /// Rail points for `rail_history.csv` (default none).
-    #[serde(default)]
-    pub rail_points: Vec<RailOutputPoint>,
-    /// Sleeper points for `sleeper_history.csv` (default none).
-    #[serde(default)]
-    pub sleeper_points: Vec<SleeperOutputPoint>,
-    /// Write a row every k converged coupling windows (≥ 1, default 1).
-    #[serde(default = "one")]
-    pub every: u64,
-}
-
-fn one() -> u64 {
-    1
-}
-
-impl Default for HistorySpec {
-    fn default() -> Self {
-        HistorySpec {
-            rail_points: Vec::new(),
-            sleeper_points: Vec::new(),
-            every: 1,
-        }
-    }
-}
-
-impl HistorySpec {
-    /// Whether any point is requested.
-    pub fn is_empty(&self) -> bool {
-        self.rail_points.is_empty() && self.sleeper_points.is_empty()
-    }
-
-    /// Mesh-independent checks (`prefix`: field path of the table).
-    pub fn validate(&self, file: &str, prefix: &str) -> Result<()> {
-        if self.every == 0 {
-            return Err(FeError::config(
-                file,
-                format!("{prefix}.every"),
-                "expected ≥ 1",
-            ));
-        }
-        check_points(&self.rail_points, &self.sleeper_points, file, prefix)
-    }
-}
-
-/// Mesh-independent checks of output points: rail 0/1, finite s, sleeper node 0..=6.
-pub fn check_points(
-    rail_points: &[RailOutputPoint],
-    sleeper_points: &[SleeperOutputPoint],
-    file: &str,
-    prefix: &str,
-) -> Result<()> {
-    for (i, p) in rail_points.iter().enumerate() {
-        if p.rail > 1 {
-            return Err(FeError::config(
-                file,
-                format!("{prefix}.rail_points[{i}].rail"),
-                "expected 0 (left) or 1 (right)",
-            ));
-        }
-        if !p.s.is_finite() {
-            return Err(FeError::config(
-                file,
-                format!("{prefix}.rail_points[{i}].s"),
-                "expected a finite arc length [m]",
-            ));
-        }
-    }
-    for (i, p) in sleeper_points.iter().enumerate() {
-        if p.node > 6 {
-            return Err(FeError::config(
-                file,
-                format!("{prefix}.sleeper_points[{i}].node"),
-                "expected 0..=6",
-            ));
-        }
-        if !p.s.is_finite() {
-            return Err(FeError::config(
-                file,
-                format!("{prefix}.sleeper_points[{i}].s"),
-                "expected a finite arc length [m]",
-            ));
-        }
-    }
-    Ok(())
-}
 
 /// Check the points against the mesh (rail points on the meshed rail) and resolve the sleeper
 /// points to global node indices.

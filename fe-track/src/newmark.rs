@@ -28,167 +28,22 @@
 //! ([`Newmark::displacement`] …, [`Newmark::rail_kinematics`]) always give the **total** state
 //! of the whole track in global DOF numbering; checkpoints hold only the window's dynamic state.
 
+mod load;
+mod params;
+
+pub use load::LoadSource;
+pub use params::NewmarkParams;
+
+use crate::assembly::FIXED;
 use crate::error::{FeError, Result};
 use crate::factor::Cholesky;
+use crate::mass_damping::MassDamping;
 use crate::model::TrackModel;
 use crate::rail_point::{locate, Located};
 use crate::statics::diag_pos;
-use crate::window::{Placement, WindowParams, WindowPos, OUTSIDE};
+use crate::window::{WindowPos, WindowStats, Windowed, KHAT_WHAT};
 use coupling::{ContactLoad, RailKinematics, RailPoint};
 use std::cell::Cell;
-
-/// Newmark and iteration parameters.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NewmarkParams {
-    /// Time step Δt [s], > 0.
-    pub time_step: f64,
-    /// Newmark γ (thesis ζ), default ½ (trapezoidal rule). Must be ≥ ½.
-    #[serde(default = "half")]
-    pub gamma: f64,
-    /// Newmark β (thesis γ), default ¼. Unconditional stability needs β ≥ (γ + ½)²/4.
-    #[serde(default = "quarter")]
-    pub beta: f64,
-    /// Contact-point displacement tolerance ε_d [m] (§3.2.2.2), > 0. Default 1e-9 m.
-    #[serde(default = "eps_d")]
-    pub tolerance_displacement: f64,
-    /// Contact-point velocity tolerance ε_v [m/s], > 0. Default 1e-6 m/s.
-    #[serde(default = "eps_v")]
-    pub tolerance_velocity: f64,
-    /// Maximum contact iterations per step, ≥ 1. Default 50.
-    #[serde(default = "max_it")]
-    pub max_iterations: usize,
-    /// Any |d_i| above this bound [m or rad] stops the run as divergent. Default 1.0.
-    #[serde(default = "bound")]
-    pub divergence_bound: f64,
-    /// Optional moving active window (`[solver.window]`, [`crate::window`]); absent = the
-    /// whole track is integrated (default).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub window: Option<WindowParams>,
-}
-
-fn half() -> f64 {
-    0.5
-}
-fn quarter() -> f64 {
-    0.25
-}
-fn eps_d() -> f64 {
-    1e-9
-}
-fn eps_v() -> f64 {
-    1e-6
-}
-fn max_it() -> usize {
-    50
-}
-fn bound() -> f64 {
-    1.0
-}
-
-impl NewmarkParams {
-    /// The trapezoidal rule with time step `dt` and default tolerances.
-    pub fn trapezoidal(dt: f64) -> Self {
-        NewmarkParams {
-            time_step: dt,
-            gamma: 0.5,
-            beta: 0.25,
-            tolerance_displacement: eps_d(),
-            tolerance_velocity: eps_v(),
-            max_iterations: max_it(),
-            divergence_bound: bound(),
-            window: None,
-        }
-    }
-
-    /// Check the parameters; `prefix` is the field path (e.g. `solver`). Returns warnings (e.g.
-    /// conditional stability) on success.
-    pub fn validate(&self, file: &str, prefix: &str) -> Result<Vec<String>> {
-        let pos = |f: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(FeError::config(
-                    file,
-                    format!("{prefix}.{f}"),
-                    format!("expected a finite number > 0, got {v}"),
-                ))
-            }
-        };
-        pos("time_step", self.time_step)?;
-        pos("beta", self.beta)?;
-        pos("tolerance_displacement", self.tolerance_displacement)?;
-        pos("tolerance_velocity", self.tolerance_velocity)?;
-        pos("divergence_bound", self.divergence_bound)?;
-        if !(self.gamma.is_finite() && self.gamma >= 0.5) {
-            return Err(FeError::config(
-                file,
-                format!("{prefix}.gamma"),
-                format!(
-                    "expected γ ≥ 0.5 (γ < ½ gives negative numerical damping), got {}",
-                    self.gamma
-                ),
-            ));
-        }
-        if self.max_iterations == 0 {
-            return Err(FeError::config(
-                file,
-                format!("{prefix}.max_iterations"),
-                "expected ≥ 1",
-            ));
-        }
-        if let Some(win) = &self.window {
-            win.validate(file, &format!("{prefix}.window"))?;
-        }
-        let mut w = Vec::new();
-        let lim = 0.25 * (self.gamma + 0.5).powi(2);
-        if self.beta < lim {
-            w.push(format!(
-                "{file}: {prefix}.beta = {} < (γ + ½)²/4 = {lim}: the scheme is only conditionally stable",
-                self.beta
-            ));
-        }
-        Ok(w)
-    }
-
-    /// The constants a0 … a7 of eq. (3.26).
-    pub fn constants(&self) -> [f64; 8] {
-        let (g, b, dt) = (self.gamma, self.beta, self.time_step);
-        [
-            1.0 / (b * dt * dt),
-            g / (b * dt),
-            1.0 / (b * dt),
-            1.0 / (2.0 * b) - 1.0,
-            g / b - 1.0,
-            0.5 * dt * (g / b - 2.0),
-            dt * (1.0 - g),
-            g * dt,
-        ]
-    }
-}
-
-/// Where the loads of each step come from: moving loads, a recording, or the co-simulation.
-pub trait LoadSource {
-    /// The rail points whose kinematics the source needs at step `step` (time `t` = end of the
-    /// step). Push into `out` (cleared by the caller). Default: none.
-    fn points(&mut self, step: u64, t: f64, out: &mut Vec<RailPoint>) -> Result<()> {
-        let _ = (step, t, out);
-        Ok(())
-    }
-    /// The loads on the rails at the end of step `step` (time `t`), given the current prediction
-    /// `kin` of the kinematics at [`LoadSource::points`]. Push into `out` (cleared by the caller).
-    fn loads(
-        &mut self,
-        step: u64,
-        t: f64,
-        kin: &[RailKinematics],
-        out: &mut Vec<ContactLoad>,
-    ) -> Result<()>;
-    /// Whether the loads depend on `kin` (then the step iterates, §3.2.2.2). Default true.
-    fn uses_kinematics(&self) -> bool {
-        true
-    }
-}
 
 /// Saved solver state for rollback (co-simulation windows).
 ///
@@ -227,202 +82,8 @@ pub struct StepReport {
     pub shifted: bool,
 }
 
-/// The upper triangle of M and C (diagonal included) on their own compact pattern: the entries
-/// where M or C is non-zero, so the per-step SpMV of eq. (3.25) reads about a quarter of the bytes
-/// of the full shared pattern.
-#[derive(Debug, Clone)]
-struct MassDamping {
-    col_ptr: Vec<u32>,
-    row: Vec<u32>,
-    m: Vec<f64>,
-    c: Vec<f64>,
-}
-
-impl MassDamping {
-    fn new(sys: &crate::assembly::System) -> MassDamping {
-        let mut col_ptr = Vec::with_capacity(sys.n + 1);
-        let (mut row, mut m, mut c) = (Vec::new(), Vec::new(), Vec::new());
-        col_ptr.push(0);
-        for j in 0..sys.n {
-            let a = sys.col_ptr[j] as usize;
-            for p in a..a + sys.col_nnz_upper[j] as usize {
-                if sys.m[p] != 0.0 || sys.c[p] != 0.0 {
-                    row.push(sys.row_idx[p]);
-                    m.push(sys.m[p]);
-                    c.push(sys.c[p]);
-                }
-            }
-            col_ptr.push(row.len() as u32);
-        }
-        MassDamping { col_ptr, row, m, c }
-    }
-
-    /// From an upper-triangle CSC sub-matrix (window), keeping the entries where M or C ≠ 0.
-    fn from_upper(u: &LocalUpper) -> MassDamping {
-        let n = u.col_nnz.len();
-        let mut col_ptr = Vec::with_capacity(n + 1);
-        let (mut row, mut m, mut c) = (Vec::new(), Vec::new(), Vec::new());
-        col_ptr.push(0);
-        for j in 0..n {
-            for p in u.col_ptr[j] as usize..u.col_ptr[j + 1] as usize {
-                if u.m[p] != 0.0 || u.c[p] != 0.0 {
-                    row.push(u.row[p]);
-                    m.push(u.m[p]);
-                    c.push(u.c[p]);
-                }
-            }
-            col_ptr.push(row.len() as u32);
-        }
-        MassDamping { col_ptr, row, m, c }
-    }
-
-    /// `y = g + M x1 + C x2` using the symmetric upper storage (one pass over the values).
-    fn apply(&self, g: &[f64], x1: &[f64], x2: &[f64], y: &mut [f64]) {
-        y.copy_from_slice(g);
-        for j in 0..y.len() {
-            let (a, b) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
-            let (u, w) = (x1[j], x2[j]);
-            let mut acc = 0.0;
-            for p in a..b {
-                let i = self.row[p] as usize;
-                let (mv, cv) = (self.m[p], self.c[p]);
-                if i == j {
-                    acc += mv * u + cv * w;
-                } else {
-                    y[i] += mv * u + cv * w;
-                    acc += mv * x1[i] + cv * x2[i];
-                }
-            }
-            y[j] += acc;
-        }
-    }
-}
-
-/// The upper triangle (diagonal last in each column) of the window's principal sub-matrices.
-#[derive(Debug, Default)]
-struct LocalUpper {
-    col_ptr: Vec<u32>,
-    col_nnz: Vec<u32>,
-    row: Vec<u32>,
-    /// `K + a0 M + a1 C` (eq. 3.24), same arithmetic as the full-domain K̂.
-    khat: Vec<f64>,
-    k: Vec<f64>,
-    m: Vec<f64>,
-    c: Vec<f64>,
-}
-
-/// Extract the principal sub-matrices of the window DOFs `glob` (sorted global DOFs;
-/// `loc_of[global]` = local index or [`OUTSIDE`]). Global DOFs are numbered along the track, so
-/// the map is monotone and the rows stay sorted and upper.
-fn extract_upper(
-    sys: &crate::assembly::System,
-    glob: &[u32],
-    loc_of: &[u32],
-    kc: &[f64; 8],
-) -> LocalUpper {
-    let mut u = LocalUpper {
-        col_ptr: Vec::with_capacity(glob.len() + 1),
-        col_nnz: Vec::with_capacity(glob.len()),
-        ..Default::default()
-    };
-    u.col_ptr.push(0);
-    for &g in glob {
-        let a = sys.col_ptr[g as usize] as usize;
-        let before = u.row.len();
-        for p in a..a + sys.col_nnz_upper[g as usize] as usize {
-            let l = loc_of[sys.row_idx[p] as usize];
-            if l != OUTSIDE {
-                u.row.push(l);
-                u.khat.push(sys.k[p] + kc[0] * sys.m[p] + kc[1] * sys.c[p]);
-                u.k.push(sys.k[p]);
-                u.m.push(sys.m[p]);
-                u.c.push(sys.c[p]);
-            }
-        }
-        u.col_nnz.push((u.row.len() - before) as u32);
-        u.col_ptr.push(u.row.len() as u32);
-    }
-    u
-}
-
-/// The free DOFs of the active nodes of window `p`, ascending.
-fn window_dofs(model: &TrackModel, place: &Placement, p: WindowPos) -> Vec<u32> {
-    let sys = &model.system;
-    let mut g = Vec::new();
-    for node in 0..model.mesh.nodes.len() {
-        if place.node_active(p, node) {
-            for c in 0..6 {
-                let j = sys.dof[6 * node + c];
-                if j != crate::assembly::FIXED {
-                    g.push(j);
-                }
-            }
-        }
-    }
-    debug_assert!(g.windows(2).all(|w| w[0] < w[1]));
-    g
-}
-
-/// Regularised static stiffness on an upper pattern: `ε · max_i K_ii` (ε = 1e-12, as
-/// [`crate::statics::StaticOptions`]) added to the rotational diagonal entries (the diagonal is
-/// the last entry of each upper column). `owner(j)` is the component of column `j`.
-fn regularise(col_ptr: &[u32], k: &mut [f64], kmax: f64, owner: impl Fn(usize) -> u8) {
-    for j in 0..col_ptr.len() - 1 {
-        if owner(j) >= 3 {
-            k[col_ptr[j + 1] as usize - 1] += 1e-12 * kmax;
-        }
-    }
-}
-
-/// The moving-window part of the solver state.
-#[derive(Debug)]
-struct Windowed {
-    place: Placement,
-    pos: WindowPos,
-    /// Window-local → global DOF.
-    glob: Vec<u32>,
-    /// Global → window-local DOF, or [`OUTSIDE`].
-    loc_of: Vec<u32>,
-    /// Static gravity solution of the whole track, `d_g`.
-    d_static: Vec<f64>,
-    /// `r_g = f_g − K d_g` (global).
-    g_resid: Vec<f64>,
-    /// `r_g` on the window DOFs: the load-independent force of eq. (3.25) for `u`.
-    g_local: Vec<f64>,
-    /// Total state of the whole track, `d = d_g + u` (held: `d_g`), `v`, `a`.
-    d: Vec<f64>,
-    v: Vec<f64>,
-    a: Vec<f64>,
-    /// The upper pattern the current factor was built on.
-    col_ptr: Vec<u32>,
-    col_nnz: Vec<u32>,
-    row: Vec<u32>,
-    /// max |K_ii| of the whole track (regularisation of the static solves).
-    kmax: f64,
-    stats: WindowStats,
-}
-
-/// Counters and the current position of the moving window.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
-pub struct WindowStats {
-    /// Back section [m] (−inf: the window reaches the track start).
-    pub back_s: f64,
-    /// Front section [m] (+inf: the track end).
-    pub front_s: f64,
-    /// Active (integrated) DOFs.
-    pub active_dofs: usize,
-    /// Window changes after the first placement (shifts, and re-windowing on restore).
-    pub shifts: u64,
-    /// Full symbolic + numeric factorisations of the window K̂ (new pattern).
-    pub symbolic_factorisations: u64,
-    /// Numeric re-factorisations on a reused symbolic analysis.
-    pub numeric_refactorisations: u64,
-}
-
 /// Capacity reserved for points and loads (a six-car trainset has 96 wheels × 2 patches).
 pub const LOAD_CAPACITY: usize = 256;
-
-const KHAT_WHAT: &str = "K̂ = K + a0 M + a1 C";
 
 /// The Newmark solver on a built track model.
 #[derive(Debug)]
@@ -476,11 +137,11 @@ impl Newmark {
                 (khat, MassDamping::new(sys), None)
             }
             Some(wp) => {
-                let (khat, mc, w) = Self::first_window(&model, &k, wp)?;
+                let (khat, mc, w) = Windowed::new(&model, &k, wp)?;
                 (khat, mc, Some(Box::new(w)))
             }
         };
-        let na = win.as_ref().map_or(n, |w| w.glob.len());
+        let na = win.as_ref().map_or(n, |w| w.active_dofs());
         Ok(Newmark {
             params,
             k,
@@ -505,153 +166,25 @@ impl Newmark {
         })
     }
 
-    /// Static gravity state of the whole track and the first window (at the track start).
-    fn first_window(
-        model: &TrackModel,
-        k: &[f64; 8],
-        wp: WindowParams,
-    ) -> Result<(Cholesky, MassDamping, Windowed)> {
-        let sys = &model.system;
-        let n = sys.n;
-        let place = Placement::new(&model.mesh, wp)?;
-        let mut kmax: f64 = 0.0;
-        for j in 0..n {
-            kmax = kmax.max(sys.k[diag_pos(sys, j)].abs());
-        }
-        let mut d_static = vec![0.0; n];
-        let mut g_resid = vec![0.0; n];
-        if model.gravity.iter().any(|&g| g != 0.0) {
-            let mut kv = sys.k.clone();
-            for j in 0..n {
-                if sys.dof_owner[j].1 >= 3 {
-                    kv[diag_pos(sys, j)] += 1e-12 * kmax;
-                }
-            }
-            let mut kc = Cholesky::factorize(
-                n,
-                &sys.col_ptr,
-                &sys.col_nnz_upper,
-                &sys.row_idx,
-                &kv,
-                "K (static gravity state of the whole track)",
-            )?;
-            d_static.copy_from_slice(&model.gravity);
-            kc.solve_in_place(&mut d_static);
-            sys.spmv(&sys.k, &d_static, &mut g_resid);
-            for (r, g) in g_resid.iter_mut().zip(&model.gravity) {
-                *r = g - *r;
-            }
-        }
-        let pos = place.from_first(0);
-        let glob = window_dofs(model, &place, pos);
-        let mut loc_of = vec![OUTSIDE; n];
-        for (i, &g) in glob.iter().enumerate() {
-            loc_of[g as usize] = i as u32;
-        }
-        let u = extract_upper(sys, &glob, &loc_of, k);
-        let khat = Cholesky::factorize(
-            glob.len(),
-            &u.col_ptr,
-            &u.col_nnz,
-            &u.row,
-            &u.khat,
-            KHAT_WHAT,
-        )?;
-        let mc = MassDamping::from_upper(&u);
-        let g_local = glob.iter().map(|&g| g_resid[g as usize]).collect();
-        let stats = WindowStats {
-            back_s: place.back_s(pos),
-            front_s: place.front_s(pos),
-            active_dofs: glob.len(),
-            shifts: 0,
-            symbolic_factorisations: 1,
-            numeric_refactorisations: 0,
-        };
-        let w = Windowed {
-            place,
-            pos,
-            glob,
-            loc_of,
-            d: d_static.clone(),
-            v: vec![0.0; n],
-            a: vec![0.0; n],
-            d_static,
-            g_resid,
-            g_local,
-            col_ptr: u.col_ptr,
-            col_nnz: u.col_nnz,
-            row: u.row,
-            kmax,
-            stats,
-        };
-        Ok((khat, mc, w))
-    }
-
-    /// Move the window to `p`: extract the sub-matrices, factorise (reusing the symbolic
-    /// analysis when the pattern is unchanged), map the state by global DOF. Allocates.
+    /// Move the window to `p` ([`Windowed::move_to`]) and size the step buffers to it.
+    /// Allocates.
     fn set_window(&mut self, p: WindowPos) -> Result<()> {
-        let Some(w) = self.win.as_deref() else {
-            return Ok(());
-        };
-        if w.pos == p {
-            return Ok(());
-        }
-        let sys = &self.model.system;
-        let glob = window_dofs(&self.model, &w.place, p);
-        let mut loc_of = vec![OUTSIDE; sys.n];
-        for (i, &g) in glob.iter().enumerate() {
-            loc_of[g as usize] = i as u32;
-        }
-        let u = extract_upper(sys, &glob, &loc_of, &self.k);
-        let n = glob.len();
-        let (mut d, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        for (i, &g) in glob.iter().enumerate() {
-            let o = w.loc_of[g as usize];
-            if o != OUTSIDE {
-                d[i] = self.d[o as usize];
-                v[i] = self.v[o as usize];
-                a[i] = self.a[o as usize];
-            }
-        }
-        let same = u.col_ptr == w.col_ptr && u.row == w.row;
-        if same {
-            self.khat
-                .refactorize(&u.col_ptr, &u.col_nnz, &u.row, &u.khat, KHAT_WHAT)?;
-        } else {
-            self.khat = Cholesky::factorize(n, &u.col_ptr, &u.col_nnz, &u.row, &u.khat, KHAT_WHAT)?;
-        }
-        self.mc = MassDamping::from_upper(&u);
         let Some(w) = self.win.as_deref_mut() else {
             return Ok(());
         };
-        // DOFs leaving the window return to the held state; entering ones were held.
-        for &g in &w.glob {
-            let g = g as usize;
-            if loc_of[g] == OUTSIDE {
-                w.d[g] = w.d_static[g];
-                w.v[g] = 0.0;
-                w.a[g] = 0.0;
-            }
+        if w.pos() == p {
+            return Ok(());
         }
-        w.g_local = glob.iter().map(|&g| w.g_resid[g as usize]).collect();
-        w.glob = glob;
-        w.loc_of = loc_of;
-        w.col_ptr = u.col_ptr;
-        w.col_nnz = u.col_nnz;
-        w.row = u.row;
-        w.pos = p;
-        w.stats.back_s = w.place.back_s(p);
-        w.stats.front_s = w.place.front_s(p);
-        w.stats.active_dofs = n;
-        w.stats.shifts += 1;
-        if same {
-            w.stats.numeric_refactorisations += 1;
-        } else {
-            w.stats.symbolic_factorisations += 1;
-        }
-        self.d = d;
-        self.v = v;
-        self.a = a;
+        self.mc = w.move_to(
+            &self.model,
+            &self.k,
+            p,
+            &mut self.khat,
+            &mut self.d,
+            &mut self.v,
+            &mut self.a,
+        )?;
+        let n = self.d.len();
         self.x1 = vec![0.0; n];
         self.x2 = vec![0.0; n];
         self.base = vec![0.0; n];
@@ -663,12 +196,7 @@ impl Newmark {
     /// Write the window's `d_g + u`, `u̇`, `ü` into the total state vectors.
     fn scatter(&mut self) {
         if let Some(w) = self.win.as_deref_mut() {
-            for (i, &g) in w.glob.iter().enumerate() {
-                let g = g as usize;
-                w.d[g] = w.d_static[g] + self.d[i];
-                w.v[g] = self.v[i];
-                w.a[g] = self.a[i];
-            }
+            w.scatter(&self.d, &self.v, &self.a);
         }
     }
 
@@ -680,7 +208,7 @@ impl Newmark {
         let Some(w) = self.win.as_deref() else {
             return Ok(false);
         };
-        match w.place.next(w.pos, s_min, s_max)? {
+        match w.next_pos(s_min, s_max)? {
             None => Ok(false),
             Some(p) => {
                 self.set_window(p)?;
@@ -710,18 +238,18 @@ impl Newmark {
 
     /// Position and counters of the moving window (`None`: full domain).
     pub fn window_stats(&self) -> Option<WindowStats> {
-        self.win.as_deref().map(|w| w.stats)
+        self.win.as_deref().map(|w| w.stats())
     }
 
     /// The current window position (`None`: full domain).
     pub fn window_pos(&self) -> Option<WindowPos> {
-        self.win.as_deref().map(|w| w.pos)
+        self.win.as_deref().map(|w| w.pos())
     }
 
     /// The static gravity state `d_g` of the whole track that the windowed solver holds
     /// outside its window (`None`: full domain).
     pub fn static_state(&self) -> Option<&[f64]> {
-        self.win.as_deref().map(|w| w.d_static.as_slice())
+        self.win.as_deref().map(|w| w.static_state())
     }
 
     /// Number of DOFs integrated per step (all DOFs for the full domain).
@@ -733,7 +261,7 @@ impl Newmark {
     /// `K d0 = f_g + Σ Nᵀ f_c`, `v0 = a0 = 0` (consistent with eq. 3.1 at t = 0). This avoids the
     /// start-up transient of a suddenly applied load, which the trapezoidal rule would not damp
     /// in the high-frequency modes. Uses a second (temporary) factorisation of K, with the
-    /// rotational regularisation of [`crate::statics::StaticOptions`] (ε = 1e-12).
+    /// rotational regularisation of [`crate::StaticOptions`] (ε = 1e-12).
     ///
     /// Windowed solver: first places the window over `loads`, then `d0 = d_g + u0` with
     /// `K_w u0 = Σ Nᵀ f_c` on the window (same regularisation, with `max K_ii` of the whole
@@ -786,20 +314,7 @@ impl Newmark {
         let Some(w) = self.win.as_deref() else {
             return Ok(());
         };
-        let sys = &self.model.system;
-        let mut u = extract_upper(sys, &w.glob, &w.loc_of, &self.k);
-        regularise(&u.col_ptr, &mut u.k, w.kmax, |j| {
-            sys.dof_owner[w.glob[j] as usize].1
-        });
-        let mut kc = Cholesky::factorize(
-            n,
-            &u.col_ptr,
-            &u.col_nnz,
-            &u.row,
-            &u.k,
-            "K (initial equilibrium on the window)",
-        )?;
-        kc.solve_in_place(&mut f);
+        w.solve_static(&self.model.system, &self.k, &mut f)?;
         self.d.copy_from_slice(&f);
         self.v.iter_mut().for_each(|x| *x = 0.0);
         self.a.iter_mut().for_each(|x| *x = 0.0);
@@ -807,27 +322,12 @@ impl Newmark {
         Ok(())
     }
 
-    /// Map a located load point to window-local DOFs; error if any DOF is held.
+    /// Map a located load point to window-local DOFs (no-op for the full domain).
     fn localise(&self, loc: &mut Located, p: &RailPoint) -> Result<()> {
-        let Some(w) = self.win.as_deref() else {
-            return Ok(());
-        };
-        for q in 0..12 {
-            let j = loc.dofs[q];
-            if j != crate::assembly::FIXED {
-                let l = w.loc_of[j as usize];
-                if l == OUTSIDE {
-                    return Err(FeError::LoadOutsideWindow {
-                        rail: p.rail,
-                        s: p.s,
-                        back: w.stats.back_s,
-                        front: w.stats.front_s,
-                    });
-                }
-                loc.dofs[q] = l;
-            }
+        match self.win.as_deref() {
+            None => Ok(()),
+            Some(w) => w.localise(loc, p),
         }
-        Ok(())
     }
 
     /// The model.
@@ -848,15 +348,15 @@ impl Newmark {
     }
     /// Total displacements of the whole track (free DOFs, global numbering).
     pub fn displacement(&self) -> &[f64] {
-        self.win.as_deref().map_or(&self.d, |w| &w.d)
+        self.win.as_deref().map_or(&self.d, |w| w.displacement())
     }
     /// Velocities (whole track).
     pub fn velocity(&self) -> &[f64] {
-        self.win.as_deref().map_or(&self.v, |w| &w.v)
+        self.win.as_deref().map_or(&self.v, |w| w.velocity())
     }
     /// Accelerations (whole track).
     pub fn acceleration(&self) -> &[f64] {
-        self.win.as_deref().map_or(&self.a, |w| &w.a)
+        self.win.as_deref().map_or(&self.a, |w| w.acceleration())
     }
     /// The factorisation of K̂ (of the window, for the windowed solver).
     pub fn factor(&self) -> &Cholesky {
@@ -873,12 +373,7 @@ impl Newmark {
                 self.a.copy_from_slice(a);
             }
             Some(w) => {
-                for (i, &g) in w.glob.iter().enumerate() {
-                    let g = g as usize;
-                    self.d[i] = d[g] - w.d_static[g];
-                    self.v[i] = v[g];
-                    self.a[i] = a[g];
-                }
+                w.gather(d, v, a, &mut self.d, &mut self.v, &mut self.a);
                 self.scatter();
             }
         }
@@ -1002,7 +497,7 @@ impl Newmark {
             self.x2[i] = k[1] * d + k[4] * v + k[5] * a;
         }
         let g: &[f64] = match self.win.as_deref() {
-            Some(w) => &w.g_local,
+            Some(w) => w.g_local(),
             None => &self.model.gravity,
         };
         self.mc.apply(g, &self.x1, &self.x2, &mut self.base);
@@ -1010,7 +505,7 @@ impl Newmark {
 
     /// Number of stored entries of the compact upper M/C pattern used per step.
     pub fn mass_damping_nnz(&self) -> usize {
-        self.mc.row.len()
+        self.mc.nnz()
     }
 
     /// Solve for `d_{t+Δt}` into `rhs` with the loads in `self.loads`.
@@ -1053,22 +548,7 @@ impl Newmark {
                 }
             }
             Some(w) => {
-                for i in 0..self.d.len() {
-                    let dn = self.rhs[i];
-                    let an = k[0] * (dn - self.d[i]) - k[2] * self.v[i] - k[3] * self.a[i];
-                    let vn = self.v[i] + k[6] * self.a[i] + k[7] * an;
-                    self.v[i] = vn;
-                    self.a[i] = an;
-                    self.d[i] = dn;
-                    let g = w.glob[i] as usize;
-                    let total = w.d_static[g] + dn;
-                    w.d[g] = total;
-                    w.v[g] = vn;
-                    w.a[g] = an;
-                    if bad.is_none() && (!total.is_finite() || total.abs() > bound) {
-                        bad = Some(g);
-                    }
-                }
+                bad = w.accept(&k, &self.rhs, &mut self.d, &mut self.v, &mut self.a, bound);
             }
         }
         self.step += 1;
@@ -1108,13 +588,10 @@ impl Newmark {
         let k = &self.k;
         let (l, offset) = match self.win.as_deref() {
             None => (j, 0.0),
-            Some(w) => {
-                let l = w.loc_of[j];
-                if l == OUTSIDE {
-                    return (w.d_static[j], 0.0);
-                }
-                (l as usize, w.d_static[j])
-            }
+            Some(w) => match w.local(j) {
+                None => return (w.static_state()[j], 0.0),
+                Some(l) => (l, w.static_state()[j]),
+            },
         };
         let dn = self.rhs[l];
         let an = k[0] * (dn - self.d[l]) - k[2] * self.v[l] - k[3] * self.a[l];
@@ -1129,7 +606,7 @@ impl Newmark {
             let mut dv = nalgebra::SMatrix::<f64, 12, 1>::zeros();
             for q in 0..12 {
                 let j = loc.dofs[q];
-                if j != crate::assembly::FIXED {
+                if j != FIXED {
                     let (dn, vn) = self.predicted_dof(j as usize);
                     du[q] = dn;
                     dv[q] = vn;

@@ -1,6 +1,6 @@
 //! `railsim static`: the static analysis case (thesis §3.5.1), as a library function.
 
-use crate::case::{read_case, CaseFile};
+use crate::case::{case_name, read_case, CaseFile};
 use crate::error::{FeError, Result};
 use crate::model::TrackModel;
 use crate::statics::{solve_static, PointLoad, StaticOptions, StaticResult};
@@ -241,22 +241,4 @@ pub fn run_static_case(path: &Path, out: &Path) -> Result<StaticResult> {
     rd.write_summary(&s)?;
     rd.finish(run_output::RunEnd::Completed)?;
     Ok(res)
-}
-
-/// The case name from the header, or the file stem.
-pub fn case_name(path: &Path) -> String {
-    std::fs::read_to_string(path)
-        .ok()
-        .and_then(|t| toml::from_str::<toml::Table>(&t).ok())
-        .and_then(|t| {
-            t.get("case")
-                .and_then(|c| c.get("name"))
-                .and_then(|n| n.as_str())
-                .map(str::to_owned)
-        })
-        .unwrap_or_else(|| {
-            path.file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "case".into())
-        })
 }

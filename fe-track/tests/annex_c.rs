@@ -1,9 +1,9 @@
 //! Annex C static case (thesis §3.5.1, DESIGN.md §3) on both stiffness readings: symmetry, the
 //! maxima, and the run-folder outputs.
 
-use fe_track::mesh::NodeKind;
-use fe_track::static_case::{load_static_case, run_static_case};
-use fe_track::statics::{node_values, solve_static, StaticOptions};
+use fe_track::NodeKind;
+use fe_track::{load_static_case, run_static_case};
+use fe_track::{node_values, solve_static, StaticOptions};
 use std::path::PathBuf;
 
 fn case(name: &str) -> PathBuf {

@@ -4,8 +4,8 @@
 mod common;
 use common::*;
 use coupling::RailPoint;
-use fe_track::config::Rayleigh;
-use fe_track::statics::{node_values, solve_static, PointLoad, StaticOptions};
+use fe_track::Rayleigh;
+use fe_track::{node_values, solve_static, PointLoad, StaticOptions};
 use nalgebra::DMatrix;
 
 fn load_at(s: f64, force: [f64; 3]) -> PointLoad {
@@ -85,7 +85,7 @@ fn simply_supported_midspan_load_matches_closed_form() {
 }
 
 /// Lowest generalized eigenvalues of (K, M) on the dense matrices (small models only).
-fn lowest_frequencies(m: &fe_track::model::TrackModel, count: usize) -> Vec<f64> {
+fn lowest_frequencies(m: &fe_track::TrackModel, count: usize) -> Vec<f64> {
     let s = &m.system;
     let n = s.n;
     let mut kd = DMatrix::<f64>::zeros(n, n);

@@ -1,8 +1,8 @@
 //! Config input: the Annex A importer, and clear errors on bad input.
 
-use fe_track::annex_a::{parse_annex_a, parse_number, read_annex_a};
-use fe_track::model::{read_track_file, TrackModel};
 use fe_track::FeError;
+use fe_track::{parse_annex_a, parse_number, read_annex_a};
+use fe_track::{read_track_file, TrackModel};
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
@@ -167,9 +167,7 @@ fn bad_cases_get_clear_errors() {
         p
     };
     let p = write("off.toml", "[static]\ngravity = false\n[[static.loads]]\nrail = 0\ns = 700.0\nforce = [0.0, 0.0, -1.0]\n");
-    let e = fe_track::static_case::load_static_case(&p)
-        .unwrap_err()
-        .to_string();
+    let e = fe_track::load_static_case(&p).unwrap_err().to_string();
     assert!(
         e.contains("static.loads[0].s") && e.contains("off the track") && e.contains("off.toml"),
         "{e}"
@@ -178,13 +176,9 @@ fn bad_cases_get_clear_errors() {
         "rail.toml",
         "[static]\n[[static.loads]]\nrail = 2\ns = 7.0\nforce = [0.0, 0.0, -1.0]\n",
     );
-    let e = fe_track::static_case::load_static_case(&p)
-        .unwrap_err()
-        .to_string();
+    let e = fe_track::load_static_case(&p).unwrap_err().to_string();
     assert!(e.contains("static.loads[0].rail"), "{e}");
     let p = write("unknown.toml", "[static]\nloads = []\nfoo = 1\n");
-    let e = fe_track::static_case::load_static_case(&p)
-        .unwrap_err()
-        .to_string();
+    let e = fe_track::load_static_case(&p).unwrap_err().to_string();
     assert!(e.contains("foo"), "{e}");
 }

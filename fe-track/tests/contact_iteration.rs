@@ -3,9 +3,9 @@
 //! iterated to ε_d, ε_v, must reproduce the same track with that spring assembled into K.
 
 use coupling::{ContactLoad, RailKinematics, RailPoint};
-use fe_track::mesh::{Component, Spring, GROUND};
-use fe_track::model::{read_track_file, TrackModel};
-use fe_track::newmark::{LoadSource, Newmark, NewmarkParams};
+use fe_track::{read_track_file, TrackModel};
+use fe_track::{Component, Spring, GROUND};
+use fe_track::{LoadSource, Newmark, NewmarkParams};
 use std::path::PathBuf;
 
 const KC: f64 = 20e6;
@@ -62,7 +62,7 @@ fn short_track() -> TrackModel {
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/tracks/annex-c-thesis-fit.toml");
     let mut cfg = read_track_file(&path).unwrap();
-    cfg.geometry = fe_track::config::GeometryConfig::Straight {
+    cfg.geometry = fe_track::GeometryConfig::Straight {
         length: 24.0,
         rail_spacing: 1.7,
     };
@@ -176,13 +176,13 @@ fn clamped_rail_ends_remove_their_dofs() {
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/tracks/annex-c-thesis-fit.toml");
     let mut cfg = read_track_file(&path).unwrap();
-    cfg.geometry = fe_track::config::GeometryConfig::Straight {
+    cfg.geometry = fe_track::GeometryConfig::Straight {
         length: 24.0,
         rail_spacing: 1.7,
     };
     cfg.segments[0].length = 24.0;
     cfg.gravity.enabled = false;
-    cfg.rail_ends = fe_track::config::RailEnds::Clamped;
+    cfg.rail_ends = fe_track::RailEnds::Clamped;
     let clamped = TrackModel::build(cfg, path.parent().unwrap(), "test")
         .unwrap()
         .dof_count();

@@ -6,7 +6,7 @@
 
 use coupling::{ContactLoad, RailKinematics};
 use fe_track::cosim::FeTrackSide;
-use fe_track::moving::{MovingLoad, MovingLoads};
+use fe_track::{MovingLoad, MovingLoads};
 use shm_protocol::driver::StartMode;
 use shm_protocol::msg::InitInfo;
 use shm_protocol::{TrackSide, WindowCtx};
@@ -162,7 +162,7 @@ fn windowed_cosim_side_rolls_back_exactly_and_writes_histories() {
 fn shipped_cosim_track_builds_with_window_and_histories() {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../configs/tracks/curved-thesis-approx-cosim.toml");
-    let cfg = fe_track::model::read_track_file(&p).unwrap();
+    let cfg = fe_track::read_track_file(&p).unwrap();
     let cs = cfg.cosim.clone().unwrap();
     assert_eq!(cs.output.rail_points.len(), 8);
     assert_eq!(cs.output.sleeper_points.len(), 8);

@@ -1,7 +1,7 @@
 //! The `fe` case: the shipped curved-track case validates (mesh on the 1100 m layout), and a
 //! short moving-load run writes its run folder.
 
-use fe_track::fe_case::{load_fe_case, run_fe_case};
+use fe_track::{load_fe_case, run_fe_case};
 use std::path::PathBuf;
 
 fn cases() -> PathBuf {

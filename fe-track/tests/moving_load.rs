@@ -10,10 +10,10 @@
 mod common;
 use common::*;
 use coupling::RailPoint;
-use fe_track::config::Rayleigh;
-use fe_track::moving::{MovingLoad, MovingLoads};
-use fe_track::newmark::{Newmark, NewmarkParams};
-use fe_track::statics::{node_values, solve_static, PointLoad, StaticOptions};
+use fe_track::Rayleigh;
+use fe_track::{node_values, solve_static, PointLoad, StaticOptions};
+use fe_track::{MovingLoad, MovingLoads};
+use fe_track::{Newmark, NewmarkParams};
 
 const K: f64 = 50e6; // N/m²
 const C: f64 = 33e3; // N·s/m²  (ζ = c / (2√(km)) ≈ 0.3)
@@ -38,7 +38,7 @@ fn fryba(xi: f64, p: f64, ei: f64, m: f64, v: f64) -> f64 {
     p / std::f64::consts::PI * sum * h / 3.0
 }
 
-fn model(l: f64, n: usize) -> fe_track::model::TrackModel {
+fn model(l: f64, n: usize) -> fe_track::TrackModel {
     beam_model(
         n,
         l,

@@ -3,8 +3,8 @@
 
 mod common;
 use common::*;
-use fe_track::config::Rayleigh;
-use fe_track::newmark::{Newmark, NewmarkParams};
+use fe_track::Rayleigh;
+use fe_track::{Newmark, NewmarkParams};
 
 struct Sdof {
     nm: Newmark,

@@ -5,9 +5,9 @@
 //! shift, which is asserted).
 #![allow(unsafe_code)] // a GlobalAlloc wrapper needs `unsafe impl`; test binary only.
 
-use fe_track::model::{read_track_file, TrackModel};
-use fe_track::moving::{MovingLoad, MovingLoads};
-use fe_track::newmark::{Newmark, NewmarkParams};
+use fe_track::{read_track_file, TrackModel};
+use fe_track::{MovingLoad, MovingLoads};
+use fe_track::{Newmark, NewmarkParams};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -37,7 +37,7 @@ fn time_loop_does_not_allocate() {
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/tracks/annex-c-thesis-fit.toml");
     let mut cfg = read_track_file(&path).unwrap();
-    cfg.geometry = fe_track::config::GeometryConfig::Straight {
+    cfg.geometry = fe_track::GeometryConfig::Straight {
         length: 30.0,
         rail_spacing: 1.7,
     };
@@ -84,7 +84,7 @@ fn time_loop_does_not_allocate() {
 
     // The moving-window solver, between shifts.
     let mut cfg = read_track_file(&path).unwrap();
-    cfg.geometry = fe_track::config::GeometryConfig::Straight {
+    cfg.geometry = fe_track::GeometryConfig::Straight {
         length: 120.0,
         rail_spacing: 1.7,
     };
@@ -92,7 +92,7 @@ fn time_loop_does_not_allocate() {
     let model = TrackModel::build(cfg, path.parent().unwrap(), "test").unwrap();
     let geom = model.geometry.clone();
     let params = NewmarkParams {
-        window: Some(fe_track::window::WindowParams {
+        window: Some(fe_track::WindowParams {
             length_m: 60.0,
             margin_behind_m: 15.0,
             margin_ahead_m: 15.0,

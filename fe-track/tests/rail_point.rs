@@ -2,10 +2,10 @@
 //! consistent nodal loads.
 
 use coupling::RailPoint;
-use fe_track::config::GeometryConfig;
-use fe_track::model::{read_track_file, TrackModel};
-use fe_track::rail_point::{locate, search};
-use fe_track::statics::{node_values, solve_static, PointLoad, StaticOptions};
+use fe_track::GeometryConfig;
+use fe_track::{locate, search};
+use fe_track::{node_values, solve_static, PointLoad, StaticOptions};
+use fe_track::{read_track_file, TrackModel};
 use rand::{Rng, SeedableRng};
 use std::path::PathBuf;
 

@@ -14,11 +14,11 @@
 //! estimate, so the test cannot pass with a large, self-consistent `B`.
 
 use coupling::{ContactLoad, RailPoint};
-use fe_track::config::{GeometryConfig, TrackConfig};
-use fe_track::model::{read_track_file, TrackModel};
-use fe_track::moving::{MovingLoad, MovingLoads};
-use fe_track::newmark::{Newmark, NewmarkParams};
-use fe_track::window::WindowParams;
+use fe_track::WindowParams;
+use fe_track::{read_track_file, TrackModel};
+use fe_track::{GeometryConfig, TrackConfig};
+use fe_track::{MovingLoad, MovingLoads};
+use fe_track::{Newmark, NewmarkParams};
 use std::path::PathBuf;
 
 fn tracks() -> PathBuf {
@@ -345,7 +345,7 @@ fn windowed_matches_full_domain_on_a_curved_canted_track() {
 /// with β ≈ 0.9–1 1/m (β³ = P/(8 EI w0) from the peak w0): the basis of the margin defaults.
 #[test]
 fn static_response_decays_like_a_winkler_beam() {
-    use fe_track::statics::{solve_static, PointLoad, StaticOptions};
+    use fe_track::{solve_static, PointLoad, StaticOptions};
     let mut cfg = straight_cfg(200.0);
     cfg.gravity.enabled = false;
     let m = build(&cfg);
@@ -586,7 +586,7 @@ vertical = 1e5
             ),
         )
         .unwrap();
-        match fe_track::fe_case::load_fe_case(&p) {
+        match fe_track::load_fe_case(&p) {
             Ok(_) => String::new(),
             Err(e) => e.to_string(),
         }

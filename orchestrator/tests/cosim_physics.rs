@@ -5,8 +5,8 @@
 //! Every spawned process is killed on drop and every wait has a deadline.
 
 use coupling::{ContactLoad, RailKinematics};
-use fe_track::model::{read_track_file, TrackModel};
-use fe_track::newmark::{Newmark, NewmarkParams};
+use fe_track::{read_track_file, TrackModel};
+use fe_track::{Newmark, NewmarkParams};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;

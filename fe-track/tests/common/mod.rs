@@ -1,11 +1,11 @@
 //! Shared helpers for the validation tests: hand-built beam meshes.
 #![allow(dead_code)]
 
-use fe_track::config::Rayleigh;
-use fe_track::element::{frame_from_axis, BeamProperties};
-use fe_track::geometry::StraightTrack;
-use fe_track::mesh::{Beam, Component, Mesh, Node, NodeKind, RailLine, Spring, GROUND};
-use fe_track::model::TrackModel;
+use fe_track::Rayleigh;
+use fe_track::StraightTrack;
+use fe_track::TrackModel;
+use fe_track::{frame_from_axis, BeamProperties};
+use fe_track::{Beam, Component, Mesh, Node, NodeKind, RailLine, Spring, GROUND};
 use nalgebra::Vector3;
 use std::sync::Arc;
 

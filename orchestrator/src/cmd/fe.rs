@@ -22,7 +22,7 @@ pub struct Args {
 pub fn run(a: &Args) -> CmdResult {
     let h = read_case_header(&a.case)?;
     let out = out_dir(&a.out, &h.name);
-    match fe_track::fe_case::run_fe_case(&a.case, &out) {
+    match fe_track::run_fe_case(&a.case, &out) {
         Ok(r) => {
             println!(
                 "{}: {} DOF, {} steps in {:.2} s; max |rail displacement| x {:.4e} y {:.4e} z {:.4e} m; max |sleeper displacement| z {:.4e} m",
@@ -51,7 +51,5 @@ pub fn run(a: &Args) -> CmdResult {
 
 /// Check the case without running it (parses, validates and meshes the track).
 pub fn validate(path: &Path) -> CmdResult {
-    fe_track::fe_case::load_fe_case(path)
-        .map(|_| ())
-        .map_err(input_err)
+    fe_track::load_fe_case(path).map(|_| ()).map_err(input_err)
 }

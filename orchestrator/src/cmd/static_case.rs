@@ -35,7 +35,7 @@ pub(super) fn is_input_error(e: &FeError) -> bool {
 pub fn run(a: &Args) -> CmdResult {
     let h = read_case_header(&a.case)?;
     let out = out_dir(&a.out, &h.name);
-    match fe_track::static_case::run_static_case(&a.case, &out) {
+    match fe_track::run_static_case(&a.case, &out) {
         Ok(r) => {
             println!(
                 "{}: {} DOF; max |rail displacement| x {:.4e} y {:.4e} z {:.4e} m; max |sleeper displacement| x {:.4e} y {:.4e} z {:.4e} m",
@@ -58,7 +58,7 @@ pub fn run(a: &Args) -> CmdResult {
 
 /// Check the case without running it (parses, validates and meshes the track).
 pub fn validate(path: &Path) -> CmdResult {
-    fe_track::static_case::load_static_case(path)
+    fe_track::load_static_case(path)
         .map(|_| ())
         .map_err(input_err)
 }
