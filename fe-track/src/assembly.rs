@@ -218,21 +218,6 @@ impl System {
         }
     }
 
-    /// `y = M x1 + C x2` in one pass over the pattern (eq. 3.25). No allocation.
-    pub fn spmv_mc(&self, x1: &[f64], x2: &[f64], y: &mut [f64]) {
-        y.iter_mut().for_each(|v| *v = 0.0);
-        for j in 0..self.n {
-            let (u, w) = (x1[j], x2[j]);
-            let (a, b) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
-            let rows = &self.row_idx[a..b];
-            let mv = &self.m[a..b];
-            let cv = &self.c[a..b];
-            for q in 0..rows.len() {
-                y[rows[q] as usize] += mv[q] * u + cv[q] * w;
-            }
-        }
-    }
-
     /// Gravity load vector `f_g = M u_g`, eq. (3.5), with `u_g` the rigid translation of
     /// `−g` along global z: the consistent nodal forces and moments of the element weights.
     pub fn gravity_load(&self, g: f64, f: &mut [f64]) {
