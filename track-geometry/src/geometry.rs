@@ -7,30 +7,10 @@ use nalgebra::Vector3;
 
 use crate::irregularities::{Irregularities, IrregularityConfig};
 use crate::layout::{LayoutConfig, ResolvedElement, DEFAULT_RAIL_INCLINATION};
+use crate::rail::RailFrame;
 use crate::GeometryError;
 
 type V3 = Vector3<f64>;
-
-/// The pose of a rail (or of the centreline) at one cross-section.
-///
-/// Conventions (DESIGN.md §2): global frame right-handed with z up; `t` is the unit tangent of
-/// the rail in the direction of increasing s, `n` the unit lateral vector pointing to the
-/// **left**, `b = t × n` the unit "up" binormal, tilted by the cant. For a rail, `position` is the
-/// rail reference point (rail axis at top-of-rail height) at the cross-section of centreline arc
-/// length `s`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RailFrame {
-    /// Centreline arc length of the cross-section \[m\].
-    pub s: f64,
-    /// Global position of the reference point \[m\].
-    pub position: Vector3<f64>,
-    /// Unit tangent (direction of increasing s).
-    pub t: Vector3<f64>,
-    /// Unit lateral vector, pointing left, orthogonal to `t`.
-    pub n: Vector3<f64>,
-    /// Unit binormal `t × n`, pointing up.
-    pub b: Vector3<f64>,
-}
 
 /// Result of projecting a point onto a rail: the cross-section whose normal plane (the plane
 /// through the rail point orthogonal to the rail tangent `t`) contains the point, and the point's

@@ -14,7 +14,7 @@
 //! ([`Irregularities::from_components`]).
 //!
 //! Sources: a measured table ([`Irregularities::read_table`]) or synthesis from a spectrum
-//! ([`Irregularities::synthesise`], see [`crate::psd`]).
+//! ([`Irregularities::synthesise`], see [`Spectrum`](crate::Spectrum)).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -528,7 +528,7 @@ impl Irregularities {
     }
 
     /// Synthesises irregularities over [0, `track_length_m`] from a spectrum (see
-    /// [`PsdConfig`] and [`crate::psd::SumOfCosines`]), sampled every `sample_spacing_m` and
+    /// [`PsdConfig`] and [`SumOfCosines`](crate::SumOfCosines)), sampled every `sample_spacing_m` and
     /// interpolated by a natural cubic spline.
     ///
     /// * ORE B176: four independent profiles — vertical, alignment, cross level (angle θ, turned

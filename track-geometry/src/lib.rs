@@ -10,7 +10,12 @@
 //! * [`TrackGeometry`] — the database, built from a layout or read from a Table A.1 file;
 //!   queries: [`TrackGeometry::rail_frame`], [`TrackGeometry::project`], curvature and cant.
 //! * [`Irregularities`] — per-rail vertical and lateral irregularities (Pombo and Ambrósio,
-//!   thesis refs. [81, 82]), from a measured table or synthesised from a PSD ([`psd`]).
+//!   thesis refs. [81, 82]), from a measured table or synthesised from a PSD ([`Spectrum`]).
+//! * [`RailGeometry`] — what both solvers ask of a geometry (rail frames, the section search
+//!   of the contact, the [`geometry_digest`] the co-simulation handshake compares), implemented
+//!   by [`TrackGeometry`] and the exact [`StraightTrack`]; [`RailFrame`] is its one frame type.
+//! * [`GeometryConfig`] — the `[track.geometry]` table of a track config, and the geometry it
+//!   names.
 //!
 //! ## Conventions (DESIGN.md §2)
 //! Global frame right-handed, z up, SI units. s is the centreline arc length. Rail 0 is the left
@@ -56,16 +61,31 @@
 
 #![warn(missing_docs)]
 
+mod config;
 mod error;
 mod geometry;
-pub mod irregularities;
-pub mod layout;
-pub mod psd;
+mod irregularities;
+mod layout;
+mod psd;
+mod rail;
+mod section;
 
+pub use config::GeometryConfig;
 pub use error::GeometryError;
-pub use geometry::{Projection, RailFrame, TrackGeometry};
+pub use geometry::{Projection, TrackGeometry};
 pub use irregularities::{
     Interpolation, Irregularities, IrregularityConfig, PsdConfig, SpectrumKind,
+    DEFAULT_N_COMPONENTS,
 };
-pub use layout::{ElementConfig, LayoutConfig, StartPose};
-pub use psd::{OreComponent, OreLevel, Spectrum, SumOfCosines};
+pub use layout::{
+    ElementConfig, LayoutConfig, StartPose, DEFAULT_RAIL_INCLINATION, DEFAULT_RAIL_SPACING_M,
+    DEFAULT_SAMPLE_SPACING_M, MAX_ABS_CANT_M, MAX_ABS_CURVATURE_PER_M,
+};
+pub use psd::{
+    OreB176Coefficients, OreComponent, OreLevel, Spectrum, SumOfCosines, FRA_OMEGA_C,
+    FRA_VERTICAL_A_V_CM2,
+};
+pub use rail::{
+    geometry_digest, RailFrame, RailGeometry, StraightTrack, DIGEST_RESOLUTION,
+    DIGEST_SECTION_SPACING_M,
+};

@@ -55,8 +55,8 @@ fn fra_band_variance_matches_closed_form() {
     let (lo, hi) = (2.0 * PI / 30.0, 2.0 * PI / 1.0);
     for class in 1..=6u8 {
         let sp = Spectrum::FraVertical { class };
-        let a = track_geometry::psd::FRA_VERTICAL_A_V_CM2[usize::from(class) - 1] * 1e-4;
-        let exact = fra_integral(a, track_geometry::psd::FRA_OMEGA_C, lo, hi);
+        let a = track_geometry::FRA_VERTICAL_A_V_CM2[usize::from(class) - 1] * 1e-4;
+        let exact = fra_integral(a, track_geometry::FRA_OMEGA_C, lo, hi);
         let simpson = sp.band_variance(1.0, 30.0, 4000);
         // The 1/Ω² growth at the band's low end makes G'''' large there; with 4000 panels
         // the Simpson error is still < 1e-8 relative.
