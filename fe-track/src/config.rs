@@ -66,29 +66,9 @@ pub struct CosimConfig {
     pub output: crate::history::HistorySpec,
 }
 
-/// Where the rail geometry comes from.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum GeometryConfig {
-    /// A straight, level track along global x, starting at the origin.
-    Straight {
-        /// Centreline length [m], > 0.
-        length: f64,
-        /// Distance between the two rail reference points [m], > 0 (1.7 m for Annex C).
-        rail_spacing: f64,
-    },
-    /// A layout of straights, clothoids and circular curves with cant, built by
-    /// `track_geometry::TrackGeometry::from_layout` (fields: see `track_geometry::LayoutConfig`).
-    Layout {
-        /// The layout (rail spacing, elements, cant …).
-        layout: track_geometry::LayoutConfig,
-    },
-    /// A Table A.1 file, read by `track_geometry::TrackGeometry::read_table`.
-    Table {
-        /// Path of the table, relative to the config file.
-        path: String,
-    },
-}
+/// Where the rail geometry comes from: the one `[track.geometry]` schema, owned by
+/// `track-geometry`.
+pub use track_geometry::GeometryConfig;
 
 /// One track segment (Tables A.2 and A.3).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -38,18 +38,17 @@
 //! side also writes `rail_history.csv` and `sleeper_history.csv` (one row at t0 and one every
 //! `every` converged windows; the columns of `railsim fe`, [`crate::history`]).
 //!
-//! **Rail-geometry hash**: SHA-256 of the Table A.1 export of the geometry of the track
-//! config's `[track.geometry]` ([`shm_protocol::geometry`]); the vehicle side computes it from
-//! the same file.
+//! **Rail-geometry hash**: the [`track_geometry::RailGeometry::digest`] of the geometry the mesh
+//! is built on; the vehicle side computes it from the geometry its contact uses (the same
+//! `[track.geometry]` of the track config), and the handshake compares the two.
 
 use crate::history::{resolve_points, HistorySpec, HistoryWriter};
-use crate::model::{read_track_file, TrackModel};
+use crate::model::{parse_track_config, TrackModel};
 use crate::newmark::{Checkpoint, Newmark, NewmarkParams};
 use coupling::{ContactLoad, RailKinematics, RailPoint};
 use nalgebra::Vector3;
 use shm_protocol::driver::StartMode;
 use shm_protocol::dummy::{sha256, RowWriter};
-use shm_protocol::geometry::{rail_geometry_hash, track_geometry_from_config};
 use shm_protocol::msg::{AbortCode, InitInfo, Role, MAX_CONTACT_POINTS};
 use shm_protocol::{ProtocolError, TrackSide, WindowCtx};
 use std::path::{Path, PathBuf};
@@ -79,17 +78,17 @@ struct ReferenceSection {
     theta: [f64; 3],
 }
 
-fn to_frame(f: &crate::geometry::Frame, v: &[f64; 3]) -> [f64; 3] {
+fn to_frame(f: &track_geometry::RailFrame, v: &[f64; 3]) -> [f64; 3] {
     let v = Vector3::from(*v);
     [f.t.dot(&v), f.n.dot(&v), f.b.dot(&v)]
 }
 
-fn from_frame(f: &crate::geometry::Frame, c: &[f64; 3]) -> Vector3<f64> {
+fn from_frame(f: &track_geometry::RailFrame, c: &[f64; 3]) -> Vector3<f64> {
     f.t * c[0] + f.n * c[1] + f.b * c[2]
 }
 
 impl ReferenceSection {
-    fn at(&self, f: &crate::geometry::Frame, p: &RailPoint) -> RailKinematics {
+    fn at(&self, f: &track_geometry::RailFrame, p: &RailPoint) -> RailKinematics {
         let th = from_frame(f, &self.theta);
         let e = f.n * p.offset[0] + f.b * p.offset[1];
         let u = from_frame(f, &self.u) + th.cross(&e);
@@ -158,11 +157,13 @@ impl FeTrackSide {
             path: config.into(),
             source,
         })?;
-        let tc = read_track_file(config).map_err(|e| cfg_err(config, e))?;
-        let base = config.parent().map(Path::to_path_buf).unwrap_or_default();
         let file = config.display().to_string();
+        let tc = parse_track_config(&text, &file).map_err(|e| cfg_err(config, e))?;
+        let base = config.parent().map(Path::to_path_buf).unwrap_or_default();
         let cosim = tc.cosim.clone().unwrap_or_default();
         let model = TrackModel::build(tc, &base, &file).map_err(|e| cfg_err(config, e))?;
+        // The digest of the very geometry the mesh was built on.
+        let track_hash = model.geometry.digest();
         let history_nodes = resolve_points(
             &model.mesh,
             &cosim.output.rail_points,
@@ -176,8 +177,6 @@ impl FeTrackSide {
             ..NewmarkParams::trapezoidal(dt)
         };
         let nm = Newmark::new(model, params).map_err(|e| cfg_err(config, e))?;
-        let geometry = track_geometry_from_config(config)?;
-        let track_hash = rail_geometry_hash(&geometry)?;
         let model_hash = sha256(&format!("fe-track newmark trapezoidal dt={dt:e}\n{text}"));
         Ok(FeTrackSide {
             nm,

@@ -33,7 +33,6 @@ pub mod element;
 pub mod error;
 pub mod factor;
 pub mod fe_case;
-pub mod geometry;
 pub mod history;
 pub mod mesh;
 pub mod model;

@@ -19,9 +19,9 @@
 use crate::config::{BeamType, RailEnds, Rayleigh, TrackConfig};
 use crate::element::{frame_from_axis, BeamProperties};
 use crate::error::{FeError, Result};
-use crate::geometry::RailGeometry;
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
+use track_geometry::RailGeometry;
 
 /// Marker for the fixed ground in [`Spring::nodes`].
 pub const GROUND: u32 = u32::MAX;

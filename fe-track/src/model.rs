@@ -3,9 +3,9 @@
 use crate::assembly::System;
 use crate::config::{GeometryConfig, TrackConfig};
 use crate::error::{FeError, Result};
-use crate::geometry::{RailGeometry, StraightTrack};
 use crate::mesh::Mesh;
-use std::path::{Path, PathBuf};
+use std::path::Path;
+use track_geometry::RailGeometry;
 
 /// A built track model.
 #[derive(Debug)]
@@ -29,8 +29,13 @@ pub fn read_track_file(path: &Path) -> Result<TrackConfig> {
         path: path.to_path_buf(),
         source,
     })?;
-    let file = path.display().to_string();
-    let mut table: toml::Table = toml::from_str(&text).map_err(|e| FeError::Toml {
+    parse_track_config(&text, &path.display().to_string())
+}
+
+/// Parse the text of a TOML track config file ([`read_track_file`]); `file` names it in errors.
+pub fn parse_track_config(text: &str, file: &str) -> Result<TrackConfig> {
+    let file = file.to_string();
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| FeError::Toml {
         file: file.clone(),
         message: e.to_string(),
     })?;
@@ -45,26 +50,19 @@ pub fn read_track_file(path: &Path) -> Result<TrackConfig> {
     Ok(cfg)
 }
 
-/// Build the geometry named by the config; relative paths resolve against `base`.
+/// Build the geometry named by the config ([`GeometryConfig::rail_geometry`]: a straight
+/// track is the exact `track_geometry::StraightTrack`); relative paths resolve against `base`.
 pub fn build_geometry(
     g: &GeometryConfig,
     base: &Path,
     file: &str,
 ) -> Result<std::sync::Arc<dyn RailGeometry>> {
-    match g {
-        GeometryConfig::Straight {
-            length,
-            rail_spacing,
-        } => Ok(std::sync::Arc::new(StraightTrack {
-            length: *length,
-            rail_spacing: *rail_spacing,
-        })),
-        GeometryConfig::Layout { layout } => crate::geometry::from_layout(layout, file),
-        GeometryConfig::Table { path } => {
-            let p: PathBuf = base.join(path);
-            crate::geometry::from_table(&p, file)
-        }
-    }
+    let field = match g {
+        GeometryConfig::Layout { .. } => "track.geometry.layout",
+        _ => "track.geometry.path",
+    };
+    g.rail_geometry(base)
+        .map_err(|e| FeError::config(file, field, e.to_string()))
 }
 
 impl TrackModel {

@@ -2,11 +2,11 @@
 //! the rails at a constant speed.
 
 use crate::error::{FeError, Result};
-use crate::geometry::RailGeometry;
 use crate::newmark::LoadSource;
 use coupling::{ContactLoad, RailKinematics, RailPoint};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
+use track_geometry::RailGeometry;
 
 /// One moving wheel load.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]

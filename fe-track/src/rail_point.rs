@@ -12,10 +12,10 @@
 
 use crate::assembly::{System, FIXED};
 use crate::error::{FeError, Result};
-use crate::geometry::RailGeometry;
 use crate::mesh::Mesh;
 use coupling::{RailKinematics, RailPoint};
 use nalgebra::{Matrix3, SMatrix, Vector3, Vector6};
+use track_geometry::RailGeometry;
 
 /// 6×12 interpolation matrix (rows: u, v, w, θx, θy, θz of a point; columns: element DOFs),
 /// in element axes.

@@ -8,8 +8,8 @@
 //! Plain `main` (harness = false): each measurement is one long run, not a statistic over many
 //! short ones.
 
-use coupling::{RailDeformation, RigidRails};
-use mb_vehicle::contact::{ContactModel, ContactState, SectionHint, WheelsetContactOut};
+use coupling::RigidRails;
+use mb_vehicle::contact::{ContactModel, ContactQuery, WheelsetContactOut};
 use mb_vehicle::wheel_rail_adapter::WheelRailContact;
 use nalgebra::Matrix3;
 use std::path::PathBuf;
@@ -17,7 +17,7 @@ use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 use std::sync::Arc;
 use std::time::Instant;
 use track_geometry::TrackGeometry;
-use wheel_rail::ContactModelConfig;
+use wheel_rail::{ContactError, ContactModelConfig, SectionHint, WheelsetState};
 
 fn main() {
     // 1. One contact evaluation.
@@ -31,15 +31,21 @@ fn main() {
     let mut sink = 0.0;
     for i in 0..n {
         let y = 0.004 * ((i as f64) * 0.01).sin();
-        let st = ContactState {
+        let st = WheelsetState {
             position: f.position + f.n * y + f.b * (0.46 - 1e-4),
             rotation: Matrix3::from_columns(&[f.t, f.n, f.b]),
             velocity: f.t * 40.0,
             omega: f.n * (40.0 / 0.46),
         };
-        model
-            .evaluate(&track, &RigidRails, 0, 50.0, &st, 0.0, &mut out)
-            .unwrap();
+        let q = ContactQuery {
+            track: &track,
+            rails: &RigidRails,
+            wheelset: 0,
+            s_hint: 50.0,
+            state: &st,
+            t: 0.0,
+        };
+        model.evaluate(&q, &mut out).unwrap();
         sink += out.force.z;
     }
     let per = t0.elapsed().as_secs_f64() / n as f64;
@@ -134,37 +140,23 @@ struct TimedContact {
 impl ContactModel for TimedContact {
     fn evaluate(
         &self,
-        track: &TrackGeometry,
-        rails: &dyn RailDeformation,
-        wheelset: u32,
-        s_hint: f64,
-        st: &ContactState,
-        t: f64,
+        q: &ContactQuery<'_>,
         out: &mut WheelsetContactOut,
-    ) -> Result<(), String> {
+    ) -> Result<(), ContactError> {
         let t0 = Instant::now();
-        let r = self
-            .inner
-            .evaluate(track, rails, wheelset, s_hint, st, t, out);
+        let r = self.inner.evaluate(q, out);
         self.add(t0);
         r
     }
 
     fn evaluate_hinted(
         &self,
-        track: &TrackGeometry,
-        rails: &dyn RailDeformation,
-        wheelset: u32,
-        s_hint: f64,
+        q: &ContactQuery<'_>,
         hints: &mut [SectionHint; 2],
-        st: &ContactState,
-        t: f64,
         out: &mut WheelsetContactOut,
-    ) -> Result<(), String> {
+    ) -> Result<(), ContactError> {
         let t0 = Instant::now();
-        let r = self
-            .inner
-            .evaluate_hinted(track, rails, wheelset, s_hint, hints, st, t, out);
+        let r = self.inner.evaluate_hinted(q, hints, out);
         self.add(t0);
         r
     }

@@ -7,23 +7,14 @@
 //! wheels on knife-edge rails, Kalker-linear creep) whose kinematics are known in closed form,
 //! used to test the vehicle independently of the real profiles.
 
-use coupling::{ContactLoad, RailDeformation, RailPoint};
-use nalgebra::{Matrix3, Vector3};
+use coupling::{ContactLoad, RailPoint};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use track_geometry::TrackGeometry;
+use wheel_rail::{ContactError, SectionHint};
 
-/// Pose and velocity of a wheelset, as the contact search needs them.
-#[derive(Clone, Copy, Debug)]
-pub struct ContactState {
-    /// Wheelset centre, global [m].
-    pub position: Vector3<f64>,
-    /// Rotation of the (non-spinning) axle frame, body → global. Axle along body y.
-    pub rotation: Matrix3<f64>,
-    /// Velocity of the centre, global [m/s].
-    pub velocity: Vector3<f64>,
-    /// Total angular velocity (including the spin), global [rad/s].
-    pub omega: Vector3<f64>,
-}
+/// One contact query of the vehicle: a wheelset on the rails of its [`TrackGeometry`].
+pub type ContactQuery<'a> = wheel_rail::ContactQuery<'a, TrackGeometry>;
 
 /// One contact patch on one wheel.
 #[derive(Clone, Copy, Debug, Default)]
@@ -63,18 +54,14 @@ pub struct WheelsetContactOut {
 
 /// What the vehicle needs from a wheel-rail contact model.
 pub trait ContactModel: std::fmt::Debug + Send {
-    /// Evaluate wheelset `wheelset` (wheels `2·wheelset` left and `2·wheelset+1` right) at time
-    /// `t`, writing into `out`. `s_hint` is the wheelset's centreline arc length estimate.
+    /// Evaluate the queried wheelset (wheels `2·wheelset` left and `2·wheelset+1` right),
+    /// writing into `out`. The query's `s_hint` is the wheelset's centreline arc length
+    /// estimate.
     fn evaluate(
         &self,
-        track: &TrackGeometry,
-        rails: &dyn RailDeformation,
-        wheelset: u32,
-        s_hint: f64,
-        state: &ContactState,
-        t: f64,
+        q: &ContactQuery<'_>,
         out: &mut WheelsetContactOut,
-    ) -> Result<(), String>;
+    ) -> Result<(), ContactError>;
 
     /// Nominal rolling radius r0 [m] of the wheels.
     fn nominal_rolling_radius(&self) -> f64;
@@ -93,58 +80,17 @@ pub trait ContactModel: std::fmt::Debug + Send {
 
     /// As [`Self::evaluate`], with a per-rail memory of the previous evaluation's rail
     /// sections (`hints[rail]`, updated in place) that a model which searches the sections
-    /// itself may use as a better starting point than the wheelset's `s_hint`. The result must
+    /// itself may use as a better starting point than the query's `s_hint`. The result must
     /// not depend on the hints beyond the model's section-search tolerance. Default: ignores
     /// the hints and calls [`Self::evaluate`].
-    #[allow(clippy::too_many_arguments)]
     fn evaluate_hinted(
         &self,
-        track: &TrackGeometry,
-        rails: &dyn RailDeformation,
-        wheelset: u32,
-        s_hint: f64,
+        q: &ContactQuery<'_>,
         hints: &mut [SectionHint; 2],
-        state: &ContactState,
-        t: f64,
         out: &mut WheelsetContactOut,
-    ) -> Result<(), String> {
+    ) -> Result<(), ContactError> {
         let _ = hints;
-        self.evaluate(track, rails, wheelset, s_hint, state, t, out)
-    }
-}
-
-/// The rail section a wheel's section search found at the previous evaluation: the section's
-/// arc length `s` [m], the searched point `p` (global) [m] and the rail's unit tangent `t`
-/// there. For a point moved to `p′` the section is predicted, to first order, at
-/// `s + (p′ − p)·t` (the section plane moves along the rail with the point; the error is of
-/// second order, `|p − P|·κ·|Δs|` for a rail of curvature κ).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct SectionHint {
-    /// Arc length of the section found [m]; NaN (the default) when there is none yet.
-    pub s: f64,
-    /// The point whose section it is (global) [m].
-    pub p: Vector3<f64>,
-    /// Unit tangent of the rail at the section (global).
-    pub t: Vector3<f64>,
-}
-
-impl SectionHint {
-    /// No section known yet.
-    pub const NONE: SectionHint = SectionHint {
-        s: f64::NAN,
-        p: Vector3::new(0.0, 0.0, 0.0),
-        t: Vector3::new(0.0, 0.0, 0.0),
-    };
-
-    /// The predicted section arc length for the point `p` [m], or `fallback` when no section
-    /// is known or the prediction is not finite.
-    pub fn predict(&self, p: &Vector3<f64>, fallback: f64) -> f64 {
-        let s = self.s + (p - self.p).dot(&self.t);
-        if s.is_finite() {
-            s
-        } else {
-            fallback
-        }
+        self.evaluate(q, out)
     }
 }
 
@@ -210,14 +156,11 @@ pub struct ConicalContact {
 impl ContactModel for ConicalContact {
     fn evaluate(
         &self,
-        track: &TrackGeometry,
-        rails: &dyn RailDeformation,
-        wheelset: u32,
-        s_hint: f64,
-        st: &ContactState,
-        t: f64,
+        q: &ContactQuery<'_>,
         out: &mut WheelsetContactOut,
-    ) -> Result<(), String> {
+    ) -> Result<(), ContactError> {
+        let (track, rails, wheelset, s_hint, st, t) =
+            (q.track, q.rails, q.wheelset, q.s_hint, q.state, q.t);
         let c = &self.cfg;
         out.force = Vector3::zeros();
         out.moment = Vector3::zeros();

@@ -17,14 +17,14 @@
 //! its contact count and sends its t0 loads with the handshake ([`VehicleSide::initial_loads`]),
 //! which the driver accepts only for `coupling.start = "static_equilibrium"`.
 //!
-//! Rail-geometry hash: SHA-256 of the Table A.1 export of the geometry of the case's track
-//! config ([`shm_protocol::geometry`]), the same file the FE side builds its mesh on.
+//! Rail-geometry hash: the [`track_geometry::RailGeometry::digest`] of the geometry the contact
+//! uses, built from the `[track.geometry]` of the case's track config (the FE side hashes the
+//! geometry its mesh is built on; the handshake compares the two).
 
 use crate::config::VehicleConfig;
 use crate::sim::{SimOptions, VehicleCheckpoint, VehicleSim};
 use coupling::{ContactLoad, RailDeformation, RailKinematics};
 use shm_protocol::dummy::{sha256, RowWriter};
-use shm_protocol::geometry::{rail_geometry_hash, track_geometry_from_config};
 use shm_protocol::msg::{AbortCode, InitInfo, Role, MAX_CONTACT_POINTS, MAX_WHEELS};
 use shm_protocol::{ProtocolError, VehicleSide, WindowCtx};
 use std::path::{Path, PathBuf};
@@ -172,8 +172,12 @@ impl MbVehicleSide {
         contact
             .validate()
             .map_err(|e| cfg_err(s.vehicle_config, "vehicle.contact", &e))?;
-        let geometry = track_geometry_from_config(s.track_config)?;
-        let track_hash = rail_geometry_hash(&geometry)?;
+        let track_dir = s.track_config.parent().unwrap_or(Path::new(""));
+        let geometry = track_geometry::GeometryConfig::from_track_file(s.track_config)
+            .and_then(|g| g.track_geometry(track_dir))
+            .map_err(|e| cfg_err(s.track_config, "track.geometry", &e))?;
+        // The digest of the very geometry the contact search uses.
+        let track_hash = track_geometry::RailGeometry::digest(&geometry);
         let front = vehicle.secondary.semi_bogie_distance + vehicle.bogie.semi_wheelbase;
         let centre = s.start_leading - front;
         let sim = VehicleSim::with_options(

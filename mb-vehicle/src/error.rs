@@ -44,14 +44,34 @@ pub enum VehicleError {
         message: String,
     },
     /// The wheel-rail contact evaluation failed.
-    #[error("contact failed at t = {time:.6} s on wheelset {wheelset}: {message}")]
+    #[error("contact failed at t = {time:.6} s on wheelset {wheelset}: {source}")]
     Contact {
         /// Simulated time [s].
         time: f64,
         /// Wheelset index (0-based along the vehicle).
         wheelset: u32,
-        /// The contact model's message.
-        message: String,
+        /// The contact model's error.
+        #[source]
+        source: wheel_rail::ContactError,
+    },
+    /// The settling search found no height of a wheelset at which its contact carries the
+    /// static axle load.
+    #[error(
+        "contact failed at t = {:.6} s on wheelset {wheelset}: cannot find the static contact \
+         height (load {load_low:+.0} N at {low} m, {load_high:+.0} N at {high} m)",
+        0.0
+    )]
+    StaticContactHeight {
+        /// Wheelset index (0-based along the vehicle).
+        wheelset: u32,
+        /// Contact load less the axle load at the lowest height tried [N].
+        load_low: f64,
+        /// Lowest height offset tried [m].
+        low: f64,
+        /// Contact load less the axle load at the highest height tried [N].
+        load_high: f64,
+        /// Highest height offset tried [m].
+        high: f64,
     },
     /// A derailment criterion tripped: flange climb or loss of contact.
     #[error("derailment at t = {time:.4} s, s = {s:.2} m, wheel {wheel} ({side}): {reason}")]

@@ -12,7 +12,7 @@
 //! the stiff spin–creep mode (time constant `I_yy V/(2 f11 r0²)` ≈ 30 µs at 40 m/s) that would
 //! otherwise bound an explicit integrator's step.
 
-use crate::contact::{ContactModel, ContactState, PatchOut, SectionHint, WheelsetContactOut};
+use crate::contact::{ContactModel, ContactQuery, PatchOut, WheelsetContactOut};
 use crate::error::VehicleError;
 use crate::system::{MultibodySystem, BODY_STATE};
 use coupling::{ContactLoad, RailDeformation};
@@ -21,6 +21,7 @@ use ode_adams::{Adams, AdamsCheckpoint, AdamsOptions, OdeError, OdeSystem, RhsEr
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use track_geometry::TrackGeometry;
+use wheel_rail::{SectionHint, WheelsetState};
 
 /// Derailment criteria (checked at every output sample and at the end of every `advance_to`).
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
@@ -386,27 +387,26 @@ impl Core {
                 return Err(off_track(s));
             }
             self.s_hint[k] = s;
-            let st = ContactState {
+            let st = WheelsetState {
                 position: kin.r,
                 rotation: kin.a,
                 velocity: kin.v,
                 omega: kin.omega_total(),
             };
+            let q = ContactQuery {
+                track: &self.track,
+                rails,
+                wheelset: k as u32,
+                s_hint: s,
+                state: &st,
+                t,
+            };
             self.contact
-                .evaluate_hinted(
-                    &self.track,
-                    rails,
-                    k as u32,
-                    s,
-                    &mut self.rail_hints[k],
-                    &st,
-                    t,
-                    &mut self.contact_out[k],
-                )
-                .map_err(|message| VehicleError::Contact {
+                .evaluate_hinted(&q, &mut self.rail_hints[k], &mut self.contact_out[k])
+                .map_err(|source| VehicleError::Contact {
                     time: t,
                     wheelset: k as u32,
-                    message,
+                    source,
                 })?;
             let out = &self.contact_out[k];
             if finds {
@@ -1219,26 +1219,26 @@ fn settle(
         let kin = *core.mb.kin(b);
         let up = core.track.centreline_frame(core.s_hint[k]).b;
         let load_at = |dz: f64, core: &mut Core| -> Result<f64, VehicleError> {
-            let st = ContactState {
+            let st = WheelsetState {
                 position: kin.r + up * dz,
                 rotation: kin.a,
                 velocity: kin.v,
                 omega: kin.omega_total(),
             };
+            let q = ContactQuery {
+                track: &core.track,
+                rails: &rails,
+                wheelset: k as u32,
+                s_hint: core.s_hint[k],
+                state: &st,
+                t: 0.0,
+            };
             core.contact
-                .evaluate(
-                    &core.track,
-                    &rails,
-                    k as u32,
-                    core.s_hint[k],
-                    &st,
-                    0.0,
-                    &mut core.contact_out[k],
-                )
-                .map_err(|message| VehicleError::Contact {
+                .evaluate(&q, &mut core.contact_out[k])
+                .map_err(|source| VehicleError::Contact {
                     time: 0.0,
                     wheelset: k as u32,
-                    message,
+                    source,
                 })?;
             Ok(core.contact_out[k].force.dot(&up))
         };
@@ -1259,13 +1259,12 @@ fn settle(
             tries += 1;
         }
         if flo < 0.0 || fhi > 0.0 {
-            return Err(VehicleError::Contact {
-                time: 0.0,
+            return Err(VehicleError::StaticContactHeight {
                 wheelset: k as u32,
-                message: format!(
-                    "cannot find the static contact height (load {flo:+.0} N at {lo} m, \
-                     {fhi:+.0} N at {hi} m)"
-                ),
+                load_low: flo,
+                low: lo,
+                load_high: fhi,
+                high: hi,
             });
         }
         // Bisection with a secant guess (Illinois-free; 60 iterations at most, to 1e-10 m).

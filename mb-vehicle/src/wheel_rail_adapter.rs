@@ -1,14 +1,11 @@
 //! The `wheel-rail` crate's online contact as the vehicle's [`ContactModel`].
 
-use crate::contact::{ContactModel, ContactState, PatchOut, SectionHint, WheelsetContactOut};
+use crate::contact::{ContactModel, ContactQuery, PatchOut, WheelsetContactOut};
 use crate::error::VehicleError;
-use coupling::RailDeformation;
-use nalgebra::Vector3;
-use std::cell::Cell;
 use std::path::Path;
-use track_geometry::TrackGeometry;
-use wheel_rail::model::{RailGeometry, RailSection};
-use wheel_rail::{ContactModelConfig, WheelsetContactModel, WheelsetContactResult, WheelsetState};
+use wheel_rail::{
+    ContactError, ContactModelConfig, SectionHint, WheelsetContactModel, WheelsetContactResult,
+};
 
 /// [`WheelsetContactModel`] (S1002/UIC60 or file profiles, Hertz + Lankarani–Nikravesh,
 /// Kalker / Shen–Hedrick–Elkins / Polach creep) behind the vehicle's contact interface.
@@ -28,61 +25,20 @@ impl WheelRailContact {
         })?;
         Ok(WheelRailContact { model })
     }
-}
 
-/// The track seen through the previous evaluation's rail sections: each wheel's section search
-/// (`section_near`, secant iteration to `|g| ≤ 1e-9 m` in the `wheel-rail` crate) starts from
-/// the section predicted from that wheel's own previous section ([`SectionHint::predict`])
-/// instead of the wheelset's mean arc length. The two rails' sections of a wheelset differ by
-/// up to ~1 mm (yaw × e0, and the vertical irregularities' slope × the wheel radius), which
-/// costs the search two extra rail-frame evaluations per wheel; from the prediction (off by
-/// ~1e-9–1e-5 m) it needs one or two. The section found is the same to the search tolerance.
-struct HintedTrack<'a> {
-    track: &'a TrackGeometry,
-    hints: [Cell<SectionHint>; 2],
-}
-
-impl RailGeometry for HintedTrack<'_> {
-    fn rail_spacing(&self) -> f64 {
-        RailGeometry::rail_spacing(self.track)
-    }
-
-    fn section_near(&self, rail: u32, p: &Vector3<f64>, s_hint: f64) -> RailSection {
-        let Some(cell) = self.hints.get(rail as usize) else {
-            return self.track.section_near(rail, p, s_hint);
-        };
-        let hint = cell.get().predict(p, s_hint);
-        let sec = self.track.section_near(rail, p, hint);
-        cell.set(SectionHint {
-            s: sec.s,
-            p: *p,
-            t: sec.t,
-        });
-        sec
-    }
-}
-
-impl WheelRailContact {
-    fn run<G: RailGeometry + ?Sized>(
+    /// Evaluate with (`Some`) or without per-wheel section hints, and reduce the result to the
+    /// vehicle's [`WheelsetContactOut`].
+    fn run(
         &self,
-        track: &G,
-        rails: &dyn RailDeformation,
-        wheelset: u32,
-        s_hint: f64,
-        st: &ContactState,
-        t: f64,
+        q: &ContactQuery<'_>,
+        hints: Option<&mut [SectionHint; 2]>,
         out: &mut WheelsetContactOut,
-    ) -> Result<(), String> {
-        let ws = WheelsetState {
-            position: st.position,
-            rotation: st.rotation,
-            velocity: st.velocity,
-            omega: st.omega,
-        };
-        let mut r = WheelsetContactResult::empty(s_hint);
-        self.model
-            .evaluate_into(track, rails, wheelset, s_hint, &ws, t, &mut r)
-            .map_err(|e| e.to_string())?;
+    ) -> Result<(), ContactError> {
+        let mut r = WheelsetContactResult::empty(q.s_hint);
+        match hints {
+            Some(h) => self.model.evaluate_hinted(q, h, &mut r)?,
+            None => self.model.evaluate_into(q, &mut r)?,
+        }
         out.force = r.force;
         out.moment = r.moment;
         out.s = 0.5 * (r.section_s[0] + r.section_s[1]);
@@ -106,35 +62,21 @@ impl WheelRailContact {
 impl ContactModel for WheelRailContact {
     fn evaluate(
         &self,
-        track: &TrackGeometry,
-        rails: &dyn RailDeformation,
-        wheelset: u32,
-        s_hint: f64,
-        st: &ContactState,
-        t: f64,
+        q: &ContactQuery<'_>,
         out: &mut WheelsetContactOut,
-    ) -> Result<(), String> {
-        self.run(track, rails, wheelset, s_hint, st, t, out)
+    ) -> Result<(), ContactError> {
+        self.run(q, None, out)
     }
 
+    /// Each wheel's section search starts from the section predicted from that wheel's own
+    /// previous section ([`SectionHint::predict`]) instead of the wheelset's mean arc length.
     fn evaluate_hinted(
         &self,
-        track: &TrackGeometry,
-        rails: &dyn RailDeformation,
-        wheelset: u32,
-        s_hint: f64,
+        q: &ContactQuery<'_>,
         hints: &mut [SectionHint; 2],
-        st: &ContactState,
-        t: f64,
         out: &mut WheelsetContactOut,
-    ) -> Result<(), String> {
-        let ht = HintedTrack {
-            track,
-            hints: [Cell::new(hints[0]), Cell::new(hints[1])],
-        };
-        let r = self.run(&ht, rails, wheelset, s_hint, st, t, out);
-        *hints = [ht.hints[0].get(), ht.hints[1].get()];
-        r
+    ) -> Result<(), ContactError> {
+        self.run(q, Some(hints), out)
     }
 
     fn nominal_rolling_radius(&self) -> f64 {
@@ -145,7 +87,7 @@ impl ContactModel for WheelRailContact {
         self.model.params.datum_half_distance
     }
 
-    /// Each wheel's rail section is found by projection from the hint (Newton to 1e-12 m).
+    /// Each wheel's rail section is found by the model's section search from the hint.
     fn finds_sections(&self) -> bool {
         true
     }
@@ -157,7 +99,8 @@ mod tests {
     use coupling::RigidRails;
     use nalgebra::Matrix3;
     use std::path::PathBuf;
-    use track_geometry::{Interpolation, Irregularities};
+    use track_geometry::{Interpolation, Irregularities, TrackGeometry};
+    use wheel_rail::WheelsetState;
 
     /// A straight track with smooth rail irregularities: vertical 2 mm at 5 m and 1.5 mm at
     /// 7 m wavelength, lateral 1 mm at 11 m (larger slopes than the ORE B176 "low" case, so
@@ -211,17 +154,23 @@ mod tests {
             let zr = 0.5 * (track.rail_frame(0, x).position.z + track.rail_frame(1, x).position.z);
             let mut pos = f.position + f.n * y;
             pos.z = zr + 0.46 - 3e-4;
-            let st = ContactState {
+            let st = WheelsetState {
                 position: pos,
                 rotation: rot,
                 velocity: f.t * 40.0,
                 omega: f.n * (40.0 / 0.46),
             };
+            let q = ContactQuery {
+                track: &track,
+                rails: &RigidRails,
+                wheelset: 0,
+                s_hint: x,
+                state: &st,
+                t: 0.0,
+            };
+            model.evaluate(&q, &mut a).expect("plain");
             model
-                .evaluate(&track, &RigidRails, 0, x, &st, 0.0, &mut a)
-                .expect("plain");
-            model
-                .evaluate_hinted(&track, &RigidRails, 0, x, &mut hints, &st, 0.0, &mut b)
+                .evaluate_hinted(&q, &mut hints, &mut b)
                 .expect("hinted");
             let scale = a.force.norm().max(1e3);
             if a.force.z > 1e4 {
@@ -242,19 +191,5 @@ mod tests {
         }
         // The pose keeps both wheels in contact (the comparison is not vacuous).
         assert!(loaded >= 290, "only {loaded} of 300 poses loaded");
-    }
-
-    #[test]
-    fn section_hint_predicts_along_the_tangent() {
-        // Exact for a straight rail: the section of p′ is s + (p′ − p)·t.
-        let h = SectionHint {
-            s: 10.0,
-            p: Vector3::new(10.0, 0.75, 0.46),
-            t: Vector3::x(),
-        };
-        let s = h.predict(&Vector3::new(10.0123, 0.70, 0.45), 3.0);
-        assert!((s - 10.0123).abs() < 1e-12);
-        // No section yet: the fallback.
-        assert_eq!(SectionHint::NONE.predict(&Vector3::zeros(), 3.0), 3.0);
     }
 }

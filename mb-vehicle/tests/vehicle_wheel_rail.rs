@@ -9,7 +9,7 @@ use nalgebra::{Matrix3, Vector3};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use track_geometry::TrackGeometry;
-use wheel_rail::ContactModelConfig;
+use wheel_rail::{ContactModelConfig, ContactQuery, WheelsetState};
 
 fn configs() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../configs/vehicles")
@@ -78,7 +78,22 @@ fn delta_r(model: &WheelRailContact, track: &TrackGeometry, y: f64) -> f64 {
     let mut r = [0.0; 2];
     for side in 0..2 {
         let g = m
-            .wheel_geometry(track, &RigidRails, 0, side, 50.0, &p, &rot, 0.0)
+            .wheel_geometry(
+                &ContactQuery {
+                    track: track,
+                    rails: &RigidRails,
+                    wheelset: 0,
+                    s_hint: 50.0,
+                    state: &WheelsetState {
+                        position: p,
+                        rotation: rot,
+                        velocity: Vector3::zeros(),
+                        omega: Vector3::zeros(),
+                    },
+                    t: 0.0,
+                },
+                side,
+            )
             .unwrap();
         let best = g
             .candidates
@@ -189,7 +204,7 @@ fn free_wheelset_klingel_wavelength_with_own_conicity() {
 fn lateral_shift_gives_restoring_gravitational_force() {
     let model = WheelRailContact::new(&ContactModelConfig::manchester(), Path::new(".")).unwrap();
     let track = TrackGeometry::straight(200.0, 1.5);
-    use mb_vehicle::contact::{ContactModel, ContactState, WheelsetContactOut};
+    use mb_vehicle::contact::{ContactModel, WheelsetContactOut};
     let f = track.centreline_frame(50.0);
     let rot = Matrix3::from_columns(&[f.t, f.n, f.b]);
     let load = 2.0 * 54_546.0;
@@ -197,15 +212,21 @@ fn lateral_shift_gives_restoring_gravitational_force() {
         // Find the height carrying the load (bisection on the vertical offset).
         let mut out = WheelsetContactOut::default();
         let eval = |dz: f64, out: &mut WheelsetContactOut| {
-            let st = ContactState {
+            let st = WheelsetState {
                 position: f.position + f.n * y + f.b * (0.46 + dz),
                 rotation: rot,
                 velocity: Vector3::zeros(),
                 omega: Vector3::zeros(),
             };
-            model
-                .evaluate(&track, &RigidRails, 0, 50.0, &st, 0.0, out)
-                .unwrap();
+            let q = ContactQuery {
+                track: &track,
+                rails: &RigidRails,
+                wheelset: 0,
+                s_hint: 50.0,
+                state: &st,
+                t: 0.0,
+            };
+            model.evaluate(&q, out).unwrap();
             out.force.dot(&f.b)
         };
         let (mut lo, mut hi) = (-0.0015, 0.0015);

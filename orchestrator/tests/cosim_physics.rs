@@ -365,12 +365,15 @@ fn one_way_run_replays_bit_for_bit_and_its_vehicle_runs_on_rigid_rails() {
     let o3 = d.path().join("rigid");
     std::fs::create_dir_all(&o3).unwrap();
     let mut v = mb_vehicle::cosim::MbVehicleSide::from_case(&lc, Some(&o3)).unwrap();
-    let geo = shm_protocol::geometry::track_geometry_from_config(&track_config()).unwrap();
+    let geo = track_geometry::GeometryConfig::from_track_file(&track_config())
+        .unwrap()
+        .track_geometry(&configs().join("tracks"))
+        .unwrap();
     let mut cfg = lc.run_coupling().unwrap();
     cfg.mode = shm_protocol::driver::CouplingMode::Explicit;
     cfg.predictor = shm_protocol::driver::Predictor::Zero;
     let mut t = RigidTrack {
-        track_hash: shm_protocol::geometry::rail_geometry_hash(&geo).unwrap(),
+        track_hash: track_geometry::RailGeometry::digest(&geo),
         dt: cfg.time_step,
         windows: cfg.windows,
     };

@@ -22,7 +22,6 @@ pub mod case;
 pub mod driver;
 pub mod dummy;
 pub mod error;
-pub mod geometry;
 pub mod ipc;
 pub mod msg;
 pub mod participant;

@@ -2,14 +2,18 @@
 use coupling::RigidRails;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{Rotation3, Vector3};
+use track_geometry::StraightTrack;
 use wheel_rail::tool::rigid_contact;
-use wheel_rail::{ContactModelConfig, StraightTrack, WheelsetState};
+use wheel_rail::{ContactModelConfig, ContactQuery, WheelsetState};
 
 fn bench(c: &mut Criterion) {
     let model = ContactModelConfig::manchester()
         .build(std::path::Path::new("."))
         .expect("built-in profiles");
-    let track = StraightTrack { rail_spacing: 1.5 };
+    let track = StraightTrack {
+        length: 100.0,
+        rail_spacing: 1.5,
+    };
     let tg = track_geometry::TrackGeometry::straight(1000.0, 1.5);
     let mut group = c.benchmark_group("wheelset_contact_evaluation");
     for (name, y) in [
@@ -29,28 +33,28 @@ fn bench(c: &mut Criterion) {
         group.bench_function(format!("straight_{name}"), |b| {
             b.iter(|| {
                 model
-                    .evaluate(
-                        black_box(&track),
-                        &RigidRails,
-                        0,
-                        100.0,
-                        black_box(&state),
-                        0.0,
-                    )
+                    .evaluate(&ContactQuery {
+                        track: black_box(&track),
+                        rails: &RigidRails,
+                        wheelset: 0,
+                        s_hint: 100.0,
+                        state: black_box(&state),
+                        t: 0.0,
+                    })
                     .expect("evaluate")
             })
         });
         group.bench_function(format!("track_geometry_{name}"), |b| {
             b.iter(|| {
                 model
-                    .evaluate(
-                        black_box(&tg),
-                        &RigidRails,
-                        0,
-                        100.0,
-                        black_box(&state),
-                        0.0,
-                    )
+                    .evaluate(&ContactQuery {
+                        track: black_box(&tg),
+                        rails: &RigidRails,
+                        wheelset: 0,
+                        s_hint: 100.0,
+                        state: black_box(&state),
+                        t: 0.0,
+                    })
                     .expect("evaluate")
             })
         });
@@ -66,7 +70,10 @@ fn bench(c: &mut Criterion) {
     let iberian = cfg
         .build(std::path::Path::new("."))
         .expect("built-in profiles");
-    let track17 = StraightTrack { rail_spacing: 1.7 };
+    let track17 = StraightTrack {
+        length: 100.0,
+        rail_spacing: 1.7,
+    };
     let r = Rotation3::from_axis_angle(&Vector3::z_axis(), 5.1e-3)
         * Rotation3::from_axis_angle(&Vector3::x_axis(), 1.0e-4);
     let state = WheelsetState {
@@ -78,14 +85,14 @@ fn bench(c: &mut Criterion) {
     group.bench_function("straight_conformal_flange_root_iberian", |b| {
         b.iter(|| {
             iberian
-                .evaluate(
-                    black_box(&track17),
-                    &RigidRails,
-                    0,
-                    100.0,
-                    black_box(&state),
-                    0.0,
-                )
+                .evaluate(&ContactQuery {
+                    track: black_box(&track17),
+                    rails: &RigidRails,
+                    wheelset: 0,
+                    s_hint: 100.0,
+                    state: black_box(&state),
+                    t: 0.0,
+                })
                 .expect("evaluate")
         })
     });
@@ -108,7 +115,22 @@ fn bench(c: &mut Criterion) {
         group.bench_function(format!("bounded_{name}"), |b| {
             b.iter(|| {
                 model
-                    .wheel_geometry(black_box(&track), &RigidRails, 0, 0, 100.0, &p, &m, 0.0)
+                    .wheel_geometry(
+                        &ContactQuery {
+                            track: black_box(&track),
+                            rails: &RigidRails,
+                            wheelset: 0,
+                            s_hint: 100.0,
+                            state: &WheelsetState {
+                                position: p,
+                                rotation: m,
+                                velocity: Vector3::zeros(),
+                                omega: Vector3::zeros(),
+                            },
+                            t: 0.0,
+                        },
+                        0,
+                    )
                     .expect("geometry")
             })
         });
@@ -116,14 +138,20 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 model
                     .wheel_geometry_exhaustive(
-                        black_box(&track),
-                        &RigidRails,
+                        &ContactQuery {
+                            track: black_box(&track),
+                            rails: &RigidRails,
+                            wheelset: 0,
+                            s_hint: 100.0,
+                            state: &WheelsetState {
+                                position: p,
+                                rotation: m,
+                                velocity: Vector3::zeros(),
+                                omega: Vector3::zeros(),
+                            },
+                            t: 0.0,
+                        },
                         0,
-                        0,
-                        100.0,
-                        &p,
-                        &m,
-                        0.0,
                     )
                     .expect("geometry")
             })

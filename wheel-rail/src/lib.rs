@@ -2,10 +2,10 @@
 //!
 //! - [`profile`]: S1002 (analytic), UIC60 (fitted circles), SIMPACK `.prw`/`.prr` and y–z table
 //!   readers; C2 spline profiles with rail inclination.
-//! - [`model`]: the online contact search for a wheelset on rails from `track-geometry` (offset
-//!   by a [`coupling::RailDeformation`]), up to two contacts per wheel; normal forces (Hertz +
-//!   Lankarani–Nikravesh) and creep forces; [`WheelsetContactModel::evaluate`] is the API used
-//!   by `mb-vehicle`.
+//! - [`model`]: the online contact search for a wheelset on the rails of a
+//!   [`track_geometry::RailGeometry`] (offset by a [`coupling::RailDeformation`]), up to two
+//!   contacts per wheel; normal forces (Hertz + Lankarani–Nikravesh) and creep forces;
+//!   [`WheelsetContactModel::evaluate`] of a [`ContactQuery`] is the API used by `mb-vehicle`.
 //! - [`hertz`]: Hertz with exact elliptic integrals (AGM); [`creep`]: Kalker linear,
 //!   Shen–Hedrick–Elkins, Polach 1999/2005.
 //! - [`config`]: the serde `[contact]` configuration; [`tool`]: the `railsim contact` contact
@@ -24,15 +24,14 @@ pub mod model;
 pub mod profile;
 pub mod spline;
 pub mod tool;
-mod track;
 
 pub use config::ContactModelConfig;
 pub use creep::{CreepForces, CreepModel, Creepage, KalkerCoefficients, KalkerTable};
 pub use error::ContactError;
 pub use hertz::HertzShape;
 pub use model::{
-    ContactGeometry, ContactParams, PatchResult, RailGeometry, RailSection, StraightTrack,
-    WheelGeometry, WheelsetContactModel, WheelsetContactResult, WheelsetState,
+    ContactGeometry, ContactParams, ContactQuery, PatchResult, SectionHint, WheelGeometry,
+    WheelsetContactModel, WheelsetContactResult, WheelsetState, MIN_CURVATURE_RATIO,
 };
 pub use profile::{RailProfile, WheelProfile};
 

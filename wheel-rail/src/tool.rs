@@ -33,12 +33,13 @@
 
 use crate::config::ContactModelConfig;
 use crate::error::ContactError;
-use crate::model::{ContactGeometry, StraightTrack, WheelsetContactModel, WheelsetState};
+use crate::model::{ContactGeometry, ContactQuery, WheelsetContactModel, WheelsetState};
 use coupling::RigidRails;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
+use track_geometry::StraightTrack;
 
 /// The `[case]` header table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -243,7 +244,10 @@ pub fn rigid_contact(
     shift: f64,
     yaw: f64,
 ) -> Result<RigidContact, ContactError> {
+    // The wheelset stands at x = 0; the straight track's frames extend beyond its ends, so
+    // its length only has to be positive.
     let track = StraightTrack {
+        length: 1.0,
         rail_spacing: TOOL_RAIL_SPACING,
     };
     let z0 = model.params.nominal_radius;
@@ -253,7 +257,21 @@ pub fn rigid_contact(
         let mut primary = [0usize; 2];
         let mut gaps = [0.0; 2];
         for side in 0..2 {
-            let g = model.wheel_geometry(&track, &RigidRails, 0, side, 0.0, &p, &r, 0.0)?;
+            let state = WheelsetState {
+                position: p,
+                rotation: r,
+                velocity: Vector3::zeros(),
+                omega: Vector3::zeros(),
+            };
+            let q = ContactQuery {
+                track: &track,
+                rails: &RigidRails,
+                wheelset: 0,
+                s_hint: 0.0,
+                state: &state,
+                t: 0.0,
+            };
+            let g = model.wheel_geometry(&q, side)?;
             let gap = |i: usize| g.candidates[i].map(|c| c.gap).unwrap_or(f64::INFINITY);
             primary[side] = if gap(1) < gap(0) { 1 } else { 0 };
             gaps[side] = gap(primary[side]);

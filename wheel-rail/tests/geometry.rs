@@ -3,6 +3,7 @@ mod common;
 
 use coupling::{RailDeformation, RailKinematics, RigidRails};
 use nalgebra::{Matrix3, Rotation3, Vector3};
+use track_geometry::StraightTrack;
 use wheel_rail::tool::*;
 use wheel_rail::*;
 
@@ -192,9 +193,19 @@ fn evaluate_statics_creepages_and_track_geometry() {
         velocity: Vector3::new(v, 0.0, 0.0),
         omega: Vector3::new(0.0, v / m.params.nominal_radius, 0.0),
     };
-    let track = StraightTrack { rail_spacing: 1.5 };
+    let track = StraightTrack {
+        length: 100.0,
+        rail_spacing: 1.5,
+    };
     let res = m
-        .evaluate(&track, &RigidRails, 0, 10.0, &state, 0.0)
+        .evaluate(&ContactQuery {
+            track: &track,
+            rails: &RigidRails,
+            wheelset: 0,
+            s_hint: 10.0,
+            state: &state,
+            t: 0.0,
+        })
         .unwrap();
     let mut fz = 0.0;
     for (i, pr) in res.patches.iter().enumerate() {
@@ -229,7 +240,16 @@ fn evaluate_statics_creepages_and_track_geometry() {
     // gives the same forces: only the rail reference points differ, and the gauge places the
     // heads (interpolation of the track database: 1e-9 relative).
     let tg = track_geometry::TrackGeometry::straight(100.0, 1.5);
-    let res2 = m.evaluate(&tg, &RigidRails, 0, 10.0, &state, 0.0).unwrap();
+    let res2 = m
+        .evaluate(&ContactQuery {
+            track: &tg,
+            rails: &RigidRails,
+            wheelset: 0,
+            s_hint: 10.0,
+            state: &state,
+            t: 0.0,
+        })
+        .unwrap();
     assert!(
         (res2.force - res.force).norm() < 1e-6 * fz,
         "{} vs {}",
@@ -256,13 +276,30 @@ fn rail_deformation_offsets_the_penetration() {
     let m = model();
     let rc = rigid_contact(&m, 2e-3, 0.0).unwrap();
     let state = resting(2e-3, 0.0, rc.height - 8e-5, rc.roll);
-    let track = StraightTrack { rail_spacing: 1.5 };
+    let track = StraightTrack {
+        length: 100.0,
+        rail_spacing: 1.5,
+    };
     let a = m
-        .evaluate(&track, &RigidRails, 1, 10.0, &state, 0.0)
+        .evaluate(&ContactQuery {
+            track: &track,
+            rails: &RigidRails,
+            wheelset: 1,
+            s_hint: 10.0,
+            state: &state,
+            t: 0.0,
+        })
         .unwrap();
     let d = 2e-5;
     let b = m
-        .evaluate(&track, &Lowered(d), 1, 10.0, &state, 0.0)
+        .evaluate(&ContactQuery {
+            track: &track,
+            rails: &Lowered(d),
+            wheelset: 1,
+            s_hint: 10.0,
+            state: &state,
+            t: 0.0,
+        })
         .unwrap();
     let mut n = 0;
     for (pa, pb) in a.patches.iter().zip(&b.patches) {
@@ -284,7 +321,10 @@ fn rail_deformation_offsets_the_penetration() {
 #[test]
 fn evaluate_rejects_bad_state_and_excess_penetration() {
     let m = model();
-    let track = StraightTrack { rail_spacing: 1.5 };
+    let track = StraightTrack {
+        length: 100.0,
+        rail_spacing: 1.5,
+    };
     let mut state = WheelsetState {
         position: Vector3::new(0.0, 0.0, f64::NAN),
         rotation: Matrix3::identity(),
@@ -292,18 +332,39 @@ fn evaluate_rejects_bad_state_and_excess_penetration() {
         omega: Vector3::zeros(),
     };
     assert!(matches!(
-        m.evaluate(&track, &RigidRails, 0, 0.0, &state, 0.0),
+        m.evaluate(&ContactQuery {
+            track: &track,
+            rails: &RigidRails,
+            wheelset: 0,
+            s_hint: 0.0,
+            state: &state,
+            t: 0.0
+        }),
         Err(ContactError::NonFinite { .. })
     ));
     state.position = Vector3::new(0.0, 0.0, m.params.nominal_radius - 0.01);
     assert!(matches!(
-        m.evaluate(&track, &RigidRails, 0, 0.0, &state, 0.0),
+        m.evaluate(&ContactQuery {
+            track: &track,
+            rails: &RigidRails,
+            wheelset: 0,
+            s_hint: 0.0,
+            state: &state,
+            t: 0.0
+        }),
         Err(ContactError::ExcessivePenetration { .. })
     ));
     // Lifted off: no patches, zero force.
     state.position.z = m.params.nominal_radius + 0.01;
     let r = m
-        .evaluate(&track, &RigidRails, 0, 0.0, &state, 0.0)
+        .evaluate(&ContactQuery {
+            track: &track,
+            rails: &RigidRails,
+            wheelset: 0,
+            s_hint: 0.0,
+            state: &state,
+            t: 0.0,
+        })
         .unwrap();
     assert!(r.patches.iter().all(|p| p.is_none()) && r.force.norm() == 0.0);
 }
@@ -412,11 +473,21 @@ fn case_errors_name_the_field() {
 fn contact_forces_are_continuous_through_the_two_point_zone() {
     let m = model();
     let rc = rigid_contact(&m, 0.0, 0.0).unwrap();
-    let track = StraightTrack { rail_spacing: 1.5 };
+    let track = StraightTrack {
+        length: 100.0,
+        rail_spacing: 1.5,
+    };
     let eval_at = |y: f64, z: f64| {
         let state = resting(y, 0.0, z, 0.0);
-        m.evaluate(&track, &RigidRails, 0, 10.0, &state, 0.0)
-            .unwrap()
+        m.evaluate(&ContactQuery {
+            track: &track,
+            rails: &RigidRails,
+            wheelset: 0,
+            s_hint: 10.0,
+            state: &state,
+            t: 0.0,
+        })
+        .unwrap()
     };
     // Height carrying the benchmark axle load 2·54.5 kN at y = 0 (bisection).
     let (mut lo, mut hi) = (rc.height - 1e-3, rc.height);
@@ -469,11 +540,21 @@ fn contact_force_is_continuous_across_the_conformal_flange_root() {
     cfg.rail.inclination = 0.05;
     cfg.rail.gauge_m = 1.668;
     let m = cfg.build(std::path::Path::new(".")).unwrap();
-    let track = StraightTrack { rail_spacing: 1.7 };
+    let track = StraightTrack {
+        length: 100.0,
+        rail_spacing: 1.7,
+    };
     let left_force = |y: f64| {
         let state = resting(y, 5.1e-3, 0.444745, 1.0e-4);
         let res = m
-            .evaluate(&track, &RigidRails, 0, 10.0, &state, 0.0)
+            .evaluate(&ContactQuery {
+                track: &track,
+                rails: &RigidRails,
+                wheelset: 0,
+                s_hint: 10.0,
+                state: &state,
+                t: 0.0,
+            })
             .unwrap();
         let mut f = Vector3::zeros();
         let mut gmax = 0.0f64;
@@ -551,7 +632,10 @@ fn contact_force_is_continuous_across_the_conformal_flange_root() {
 #[test]
 fn patch_forces_are_continuous_through_the_tread_flange_transition() {
     let m = model();
-    let track = StraightTrack { rail_spacing: 1.5 };
+    let track = StraightTrack {
+        length: 100.0,
+        rail_spacing: 1.5,
+    };
     let dz = 8e-5;
     for yaw_per_m in [0.0, 2.4] {
         let forces = |y: f64| -> [Option<Vector3<f64>>; 4] {
@@ -559,7 +643,14 @@ fn patch_forces_are_continuous_through_the_tread_flange_transition() {
             let rc = rigid_contact(&m, y, yaw).unwrap();
             let state = resting(y, yaw, rc.height - dz, rc.roll);
             let res = m
-                .evaluate(&track, &RigidRails, 0, 10.0, &state, 0.0)
+                .evaluate(&ContactQuery {
+                    track: &track,
+                    rails: &RigidRails,
+                    wheelset: 0,
+                    s_hint: 10.0,
+                    state: &state,
+                    t: 0.0,
+                })
                 .unwrap();
             res.patches.map(|p| p.map(|p| p.force_on_wheel))
         };

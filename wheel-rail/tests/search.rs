@@ -12,6 +12,7 @@
 
 use coupling::{RailDeformation, RailKinematics, RigidRails};
 use nalgebra::{Matrix3, Rotation3, Vector3};
+use track_geometry::StraightTrack;
 use wheel_rail::*;
 
 /// Rails shifted laterally and vertically and tilted about their axis (exercises the rail
@@ -36,7 +37,10 @@ fn pose(y: f64, yaw: f64, z: f64, roll: f64) -> (Vector3<f64>, Matrix3<f64>) {
 
 #[test]
 fn bounded_search_equals_exhaustive_scan() {
-    let track = StraightTrack { rail_spacing: 1.5 };
+    let track = StraightTrack {
+        length: 100.0,
+        rail_spacing: 1.5,
+    };
     let mut two_point = 0;
     let mut flange_only = 0;
     let mut tread_only = 0;
@@ -63,10 +67,37 @@ fn bounded_search_equals_exhaustive_scan() {
                         for dz in [-1e-4, 0.0, 2e-3] {
                             let (p, r) = pose(y, yaw, r0 + dz, roll);
                             for side in 0..2 {
-                                let a =
-                                    m.wheel_geometry(&track, *rails, 0, side, 10.0, &p, &r, 0.0);
+                                let a = m.wheel_geometry(
+                                    &ContactQuery {
+                                        track: &track,
+                                        rails: *rails,
+                                        wheelset: 0,
+                                        s_hint: 10.0,
+                                        state: &WheelsetState {
+                                            position: p,
+                                            rotation: r,
+                                            velocity: Vector3::zeros(),
+                                            omega: Vector3::zeros(),
+                                        },
+                                        t: 0.0,
+                                    },
+                                    side,
+                                );
                                 let b = m.wheel_geometry_exhaustive(
-                                    &track, *rails, 0, side, 10.0, &p, &r, 0.0,
+                                    &ContactQuery {
+                                        track: &track,
+                                        rails: *rails,
+                                        wheelset: 0,
+                                        s_hint: 10.0,
+                                        state: &WheelsetState {
+                                            position: p,
+                                            rotation: r,
+                                            velocity: Vector3::zeros(),
+                                            omega: Vector3::zeros(),
+                                        },
+                                        t: 0.0,
+                                    },
+                                    side,
                                 );
                                 poses += 1;
                                 match (&a, &b) {
@@ -122,10 +153,40 @@ fn bounded_search_on_track_geometry_with_irregular_rails() {
             let (p, r) = pose(y, yaw, m.params.nominal_radius - 5e-5, roll);
             for side in 0..2 {
                 let a = m
-                    .wheel_geometry(&tg, &RigidRails, 1, side, 10.0, &p, &r, 0.0)
+                    .wheel_geometry(
+                        &ContactQuery {
+                            track: &tg,
+                            rails: &RigidRails,
+                            wheelset: 1,
+                            s_hint: 10.0,
+                            state: &WheelsetState {
+                                position: p,
+                                rotation: r,
+                                velocity: Vector3::zeros(),
+                                omega: Vector3::zeros(),
+                            },
+                            t: 0.0,
+                        },
+                        side,
+                    )
                     .unwrap();
                 let b = m
-                    .wheel_geometry_exhaustive(&tg, &RigidRails, 1, side, 10.0, &p, &r, 0.0)
+                    .wheel_geometry_exhaustive(
+                        &ContactQuery {
+                            track: &tg,
+                            rails: &RigidRails,
+                            wheelset: 1,
+                            s_hint: 10.0,
+                            state: &WheelsetState {
+                                position: p,
+                                rotation: r,
+                                velocity: Vector3::zeros(),
+                                omega: Vector3::zeros(),
+                            },
+                            t: 0.0,
+                        },
+                        side,
+                    )
                     .unwrap();
                 assert_eq!(a, b, "y {y} yaw {yaw} roll {roll} side {side}");
             }

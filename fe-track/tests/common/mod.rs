@@ -3,11 +3,11 @@
 
 use fe_track::config::Rayleigh;
 use fe_track::element::{frame_from_axis, BeamProperties};
-use fe_track::geometry::StraightTrack;
 use fe_track::mesh::{Beam, Component, Mesh, Node, NodeKind, RailLine, Spring, GROUND};
 use fe_track::model::TrackModel;
 use nalgebra::Vector3;
 use std::sync::Arc;
+use track_geometry::StraightTrack;
 
 /// UIC60-like rail properties.
 pub fn rail_props() -> BeamProperties {
