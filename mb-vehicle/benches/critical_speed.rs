@@ -11,9 +11,9 @@
 //! wheel-rail online contact on the real profiles.
 
 use coupling::RigidRails;
-use mb_vehicle::config::VehicleConfig;
-use mb_vehicle::contact::{ConicalContact, ConicalContactConfig};
-use mb_vehicle::sim::{SimOptions, VehicleSim};
+use mb_vehicle::VehicleConfig;
+use mb_vehicle::{ConicalContact, ConicalContactConfig};
+use mb_vehicle::{SimOptions, VehicleSim};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use track_geometry::TrackGeometry;

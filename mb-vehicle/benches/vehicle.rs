@@ -9,8 +9,8 @@
 //! short ones.
 
 use coupling::RigidRails;
-use mb_vehicle::contact::{ContactModel, ContactQuery, WheelsetContactOut};
-use mb_vehicle::wheel_rail_adapter::WheelRailContact;
+use mb_vehicle::WheelRailContact;
+use mb_vehicle::{ContactModel, ContactQuery, WheelsetContactOut};
 use nalgebra::Matrix3;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
@@ -57,8 +57,8 @@ fn main() {
     // 2. The vehicle run.
     let case = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../configs/cases/vehicle-mbv1-straight.toml");
-    let loaded = mb_vehicle::case::load_case(&case).unwrap();
-    let opts = mb_vehicle::case::case_options(&loaded.case);
+    let loaded = mb_vehicle::load_case(&case).unwrap();
+    let opts = mb_vehicle::case_options(&loaded.case);
     let mut sim = mb_vehicle::VehicleSim::with_options(
         &loaded.vehicle,
         &loaded.case.contact,

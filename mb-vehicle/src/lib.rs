@@ -7,19 +7,35 @@
 //! wheelset, and [`VehicleSim`], the time-stepping API the co-simulation and the rigid-track runs
 //! use.
 
-pub mod case;
-pub mod config;
-pub mod contact;
+mod case;
+mod config;
+mod contact;
 pub mod cosim;
-pub mod error;
-pub mod force;
-pub mod math;
-pub mod sim;
-pub mod system;
-pub mod vehicle;
-pub mod wheel_rail_adapter;
+mod error;
+mod force;
+mod math;
+mod sim;
+mod system;
+mod vehicle;
+mod wheel_rail_adapter;
 
-pub use error::VehicleError;
-pub use sim::{
-    DerailmentCriteria, Layout, OutputTable, SimOptions, SimStats, VehicleCheckpoint, VehicleSim,
+pub use case::{
+    case_options, load_case, run_case, CaseHeader, CaseOutcome, LoadedCase, SimulationSection,
+    TrackSection, VehicleCase, VehicleSection,
 };
+pub use config::{
+    AxisLaws, BodyConfig, BogieConfig, BumpStopConfig, CarbodyConfig, Inertia, PrimaryConfig,
+    SecondaryConfig, Torsion, VehicleConfig, VehicleInfo, WheelsetConfig,
+};
+pub use contact::{
+    ConicalContact, ConicalContactConfig, ContactModel, ContactQuery, PatchOut, WheelsetContactOut,
+};
+pub use error::VehicleError;
+pub use force::{Attach, BumpStop, Bushing, Characteristic, ForceElement, Spring};
+pub use sim::{
+    channel_names, DerailmentCriteria, Layout, OutputTable, SimOptions, SimStats,
+    VehicleCheckpoint, VehicleSim,
+};
+pub use system::{Baumgarte, Body, BodyKin, Joint, JointKind, MultibodySystem, Wrench, BODY_STATE};
+pub use vehicle::{bogie, wheelset, VehicleModel, CARBODY, WHEELSETS};
+pub use wheel_rail_adapter::WheelRailContact;

@@ -89,8 +89,9 @@ pub fn from_rotation(a: &Matrix3<f64>) -> Vector4<f64> {
 }
 
 /// Rotation matrix from Cardan angles: yaw ψ about z, then pitch θ about y, then roll φ about x
-/// (`A = Rz(ψ) Ry(θ) Rx(φ)`).
-pub fn from_yaw_pitch_roll(yaw: f64, pitch: f64, roll: f64) -> Matrix3<f64> {
+/// (`A = Rz(ψ) Ry(θ) Rx(φ)`). Builds the test rotations of this module.
+#[cfg(test)]
+fn from_yaw_pitch_roll(yaw: f64, pitch: f64, roll: f64) -> Matrix3<f64> {
     let (sy, cy) = yaw.sin_cos();
     let (sp, cp) = pitch.sin_cos();
     let (sr, cr) = roll.sin_cos();

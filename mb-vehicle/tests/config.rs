@@ -1,7 +1,7 @@
 //! Vehicle and case configs: the shipped files parse and validate; bad input gets an error that
 //! names the file and the field.
 
-use mb_vehicle::config::VehicleConfig;
+use mb_vehicle::VehicleConfig;
 use mb_vehicle::VehicleError;
 use std::path::PathBuf;
 
@@ -119,7 +119,7 @@ fn bad_case_files_are_input_errors() {
     for (i, (from, to, field)) in cases.iter().enumerate() {
         let p = dir.path().join(format!("case{i}.toml"));
         std::fs::write(&p, with(&text, from, to)).unwrap();
-        let e = mb_vehicle::case::load_case(&p).expect_err(field);
+        let e = mb_vehicle::load_case(&p).expect_err(field);
         let msg = e.to_string();
         assert!(
             msg.contains(field),
@@ -136,7 +136,7 @@ fn bad_case_files_are_input_errors() {
         let p = f.unwrap().path();
         let name = p.file_name().unwrap().to_string_lossy().into_owned();
         if name.starts_with("vehicle-") {
-            mb_vehicle::case::load_case(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
+            mb_vehicle::load_case(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
         }
     }
 }

@@ -4,8 +4,8 @@
 //! force of the whole vehicle mass.
 
 use coupling::RigidRails;
-use mb_vehicle::case::{load_case, LoadedCase};
-use mb_vehicle::sim::{SimOptions, VehicleSim};
+use mb_vehicle::{load_case, LoadedCase};
+use mb_vehicle::{SimOptions, VehicleSim};
 use std::path::PathBuf;
 use track_geometry::ElementConfig;
 

@@ -1,10 +1,10 @@
 //! A run may start inside a curve: the bogies and the carbody are placed on the chords of what
 //! carries them, so the suspensions start as unstrained as on a straight.
 
-use mb_vehicle::case::load_case;
-use mb_vehicle::force::ForceElement;
-use mb_vehicle::sim::{SimOptions, VehicleSim};
-use mb_vehicle::vehicle::CARBODY;
+use mb_vehicle::load_case;
+use mb_vehicle::ForceElement;
+use mb_vehicle::CARBODY;
+use mb_vehicle::{SimOptions, VehicleSim};
 use nalgebra::Vector3;
 use std::path::PathBuf;
 

@@ -5,8 +5,8 @@
 //! equations, constraints, Baumgarte) is checked on its own. Fixed-step RK4 has a global error
 //! of O(h⁴), which keeps its contribution far below the tolerances used.
 
-use mb_vehicle::force::{Attach, Characteristic, ForceElement, Spring};
-use mb_vehicle::system::{Baumgarte, Body, JointKind, MultibodySystem};
+use mb_vehicle::{Attach, Characteristic, ForceElement, Spring};
+use mb_vehicle::{Baumgarte, Body, JointKind, MultibodySystem};
 use nalgebra::{Matrix3, Vector3};
 
 fn rk4(sys: &mut MultibodySystem, t: f64, y: &mut [f64], h: f64, k: &mut [Vec<f64>; 5]) {

@@ -2,12 +2,12 @@
 //! reported with time, body, wheel (conical reference contact: fast and profile-independent).
 
 use coupling::{ContactLoad, RigidRails};
-use mb_vehicle::config::VehicleConfig;
-use mb_vehicle::contact::{ConicalContact, ConicalContactConfig};
-use mb_vehicle::force::{Attach, Characteristic, ForceElement, Spring};
-use mb_vehicle::sim::{DerailmentCriteria, Layout, SimOptions, VehicleSim};
-use mb_vehicle::system::{Body, MultibodySystem};
+use mb_vehicle::VehicleConfig;
 use mb_vehicle::VehicleError;
+use mb_vehicle::{Attach, Characteristic, ForceElement, Spring};
+use mb_vehicle::{Body, MultibodySystem};
+use mb_vehicle::{ConicalContact, ConicalContactConfig};
+use mb_vehicle::{DerailmentCriteria, Layout, SimOptions, VehicleSim};
 use nalgebra::Vector3;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -190,7 +190,7 @@ fn restore_is_bit_identical_with_the_wheel_rail_contact_on_an_irregular_track() 
     // The wheel-rail contact finds each wheel's rail section from a hint carried from the
     // previous evaluation (arc length and centre position, part of the checkpoint): a repeated
     // window must still give the same bits, here on the benchmark case (ORE B176 low).
-    let loaded = mb_vehicle::case::load_case(
+    let loaded = mb_vehicle::load_case(
         &PathBuf::from(env!("CARGO_MANIFEST_DIR"))
             .join("../configs/cases/vehicle-mbv1-straight.toml"),
     )
@@ -202,7 +202,7 @@ fn restore_is_bit_identical_with_the_wheel_rail_contact_on_an_irregular_track() 
         loaded.track.clone(),
         loaded.case.vehicle.speed_m_s,
         loaded.case.vehicle.start_s_m,
-        mb_vehicle::case::case_options(&loaded.case),
+        mb_vehicle::case_options(&loaded.case),
     )
     .unwrap();
     s.advance_to(0.05, &RigidRails).unwrap();
@@ -227,7 +227,7 @@ fn restore_is_bit_identical_with_the_wheel_rail_contact_on_an_irregular_track() 
 /// contact) is written as an empty CSV field, never as the text `NaN`.
 #[test]
 fn csv_writes_absent_values_as_empty_fields() {
-    let t = mb_vehicle::sim::OutputTable {
+    let t = mb_vehicle::OutputTable {
         names: vec![
             "time_s".into(),
             "wheel1L.contact_lateral_m".into(),

@@ -2,10 +2,10 @@
 //! closed-form answers, independent of the real wheel and rail profiles.
 
 use coupling::RigidRails;
-use mb_vehicle::config::VehicleConfig;
-use mb_vehicle::contact::{ConicalContact, ConicalContactConfig};
-use mb_vehicle::sim::{Layout, SimOptions, VehicleSim};
-use mb_vehicle::system::{Body, MultibodySystem};
+use mb_vehicle::VehicleConfig;
+use mb_vehicle::{Body, MultibodySystem};
+use mb_vehicle::{ConicalContact, ConicalContactConfig};
+use mb_vehicle::{Layout, SimOptions, VehicleSim};
 use nalgebra::Vector3;
 use std::path::PathBuf;
 use std::sync::Arc;

@@ -1,10 +1,10 @@
 //! The vehicle with the `wheel-rail` online contact (S1002 on UIC60 1:40, gauge 1435 mm).
 
 use coupling::RigidRails;
-use mb_vehicle::config::VehicleConfig;
-use mb_vehicle::sim::{Layout, SimOptions, VehicleSim};
-use mb_vehicle::system::{Body, MultibodySystem};
-use mb_vehicle::wheel_rail_adapter::WheelRailContact;
+use mb_vehicle::VehicleConfig;
+use mb_vehicle::WheelRailContact;
+use mb_vehicle::{Body, MultibodySystem};
+use mb_vehicle::{Layout, SimOptions, VehicleSim};
 use nalgebra::{Matrix3, Vector3};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -80,7 +80,7 @@ fn delta_r(model: &WheelRailContact, track: &TrackGeometry, y: f64) -> f64 {
         let g = m
             .wheel_geometry(
                 &ContactQuery {
-                    track: track,
+                    track,
                     rails: &RigidRails,
                     wheelset: 0,
                     s_hint: 50.0,
@@ -204,7 +204,7 @@ fn free_wheelset_klingel_wavelength_with_own_conicity() {
 fn lateral_shift_gives_restoring_gravitational_force() {
     let model = WheelRailContact::new(&ContactModelConfig::manchester(), Path::new(".")).unwrap();
     let track = TrackGeometry::straight(200.0, 1.5);
-    use mb_vehicle::contact::{ContactModel, WheelsetContactOut};
+    use mb_vehicle::{ContactModel, WheelsetContactOut};
     let f = track.centreline_frame(50.0);
     let rot = Matrix3::from_columns(&[f.t, f.n, f.b]);
     let load = 2.0 * 54_546.0;

@@ -3,7 +3,7 @@ use coupling::RigidRails;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{Rotation3, Vector3};
 use track_geometry::StraightTrack;
-use wheel_rail::tool::rigid_contact;
+use wheel_rail::rigid_contact;
 use wheel_rail::{ContactModelConfig, ContactQuery, WheelsetState};
 
 fn bench(c: &mut Criterion) {

@@ -4,7 +4,6 @@ mod common;
 use coupling::{RailDeformation, RailKinematics, RigidRails};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use track_geometry::StraightTrack;
-use wheel_rail::tool::*;
 use wheel_rail::*;
 
 fn model() -> WheelsetContactModel {

@@ -1,8 +1,7 @@
 //! Hertz and creep-force validation against CONTACT (E. Vollebregt) reference data.
 mod common;
 
-use wheel_rail::creep::*;
-use wheel_rail::hertz::*;
+use wheel_rail::*;
 
 /// The CONTACT `tractcurv` case: A = 8.0e-4 /mm, B = 2.814e-4 /mm, N = 106.7 kN, G = 82 GPa,
 /// ν = 0.28.

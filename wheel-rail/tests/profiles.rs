@@ -2,8 +2,8 @@
 mod common;
 
 use std::io::Write;
-use wheel_rail::profile::*;
 use wheel_rail::ContactError;
+use wheel_rail::*;
 
 #[test]
 fn s1002_analytic_reproduces_prw_file() {

@@ -2,11 +2,11 @@
 //!
 //! Writes `contact.csv` (one row per lateral shift, side and loaded patch), `summary.json`
 //! (`lateral_shift_m`, `yaw_rad`, `delta_r_m` arrays and `equivalent_conicity.{1..6}mm` per
-//! EN 15302 Annex B) and `manifest.json`. The work is `wheel_rail::tool::run_case`.
+//! EN 15302 Annex B) and `manifest.json`. The work is `wheel_rail::run_case`.
 
 use super::{input_err, out_dir, read_case_header, run_err, CmdResult};
 use std::path::{Path, PathBuf};
-use wheel_rail::tool::ContactCase;
+use wheel_rail::ContactCase;
 use wheel_rail::ContactError;
 
 /// Arguments of `railsim contact`.
@@ -35,7 +35,7 @@ fn classify(e: ContactError) -> super::Failure {
 pub fn run(a: &Args) -> CmdResult {
     let header = read_case_header(&a.case)?;
     let dir = out_dir(&a.out, &header.name);
-    let summary = wheel_rail::tool::run_case(&a.case, &dir).map_err(classify)?;
+    let summary = wheel_rail::run_case(&a.case, &dir).map_err(classify)?;
     let g3 = summary
         .get("equivalent_conicity.3mm")
         .and_then(|v| v.as_f64())

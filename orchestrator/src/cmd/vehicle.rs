@@ -1,5 +1,5 @@
 //! `railsim vehicle CASE [--out DIR]`: the vehicle on a rigid track (straight or curved, with or
-//! without irregularities). The work is `mb_vehicle::case::run_case`; this is the CLI glue.
+//! without irregularities). The work is `mb_vehicle::run_case`; this is the CLI glue.
 //! Outputs: `vehicle_timeseries.csv` (channels in `mb-vehicle/README.md`), `manifest.json`,
 //! `summary.json` (`max_abs.<channel>` and run facts).
 
@@ -28,7 +28,7 @@ fn wrap(e: mb_vehicle::VehicleError) -> super::Failure {
 pub fn run(a: &Args) -> CmdResult {
     let header = read_case_header(&a.case)?;
     let dir = out_dir(&a.out, &header.name);
-    let outcome = mb_vehicle::case::run_case(&a.case, &dir, &header.name).map_err(wrap)?;
+    let outcome = mb_vehicle::run_case(&a.case, &dir, &header.name).map_err(wrap)?;
     for key in [
         "simulated_time_s",
         "max_abs.wheel1L.Y_over_Q",
@@ -49,6 +49,6 @@ pub fn run(a: &Args) -> CmdResult {
 
 /// Check the case without running it.
 pub fn validate(path: &Path) -> CmdResult {
-    mb_vehicle::case::load_case(path).map_err(wrap)?;
+    mb_vehicle::load_case(path).map_err(wrap)?;
     Ok(())
 }

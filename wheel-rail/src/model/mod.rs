@@ -84,7 +84,7 @@ use search::SearchTables;
 use track_geometry::RailGeometry;
 
 /// Numerical and physical parameters of [`WheelsetContactModel`] (see
-/// [`crate::config::ContactModelConfig`] for units, defaults and sources).
+/// [`crate::ContactModelConfig`] for units, defaults and sources).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ContactParams {
     /// Nominal rolling radius r0 at the tread datum [m].
