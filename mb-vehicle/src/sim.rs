@@ -67,9 +67,8 @@ pub struct SimOptions {
     /// Absolute tolerance of the integrator on the velocity-level components (m/s, rad/s).
     /// Default 1e-6, like `atol`. On rigid track this tolerance on the wheelsets' vertical and
     /// roll velocities (the lightly damped 150–250 Hz wheelset-on-Hertz modes) sets the step
-    /// size. Measured on `vehicle-mbv1-straight` (first 3 s, against a reference run at
-    /// rtol 1e-8, atol 1e-9): 1e-5 saves 35 % of the steps but raises the largest wheel-load
-    /// (Q) error from 0.6 kN to 2.5 kN, 1e-4 to 15 kN; so the default is not loosened.
+    /// size. Loosening it saves steps but raises the wheel-load (Q) error against a tight
+    /// reference run several-fold (docs/performance.md), so the default is not loosened.
     pub velocity_atol: f64,
     /// Output interval [s] (0 = no sampled outputs). Default 0.005 s (200 Hz, the EN 14363
     /// minimum for random sampling).
@@ -912,8 +911,7 @@ impl VehicleSim {
     ///
     /// When the integrator has just landed on `t`, its last evaluation (the final E of the PECE
     /// step) was at exactly this `(t, y)`, with the same rails: its cached kinematics, contact
-    /// results and derivative `f(t, y)` are reused instead of evaluating again (2001 of
-    /// 57 167 evaluations in the benchmark run).
+    /// results and derivative `f(t, y)` are reused instead of evaluating again.
     fn evaluate_now(&mut self, rails: &dyn RailDeformation, t: f64) -> Result<(), VehicleError> {
         let y = self.adams.y();
         if self.adams.stats().steps > 0 && self.core.evaluated_at(t, y) {

@@ -29,19 +29,13 @@ pub(super) struct Blend {
 /// S1002/UIC60 1:20 flange-root valley tilts by ≈ 1.8 µm per µm of lateral shift,
 /// tan 69° − tan 40°).
 ///
-/// 50 µm, measured against 25 µm and 100 µm:
-/// - the Alfa Pendular-like trailer on the Iberian curve (S1002/UIC60 1:20) hopped on axle 3
-///   at the curve exit with 25 µm (Q 0 ↔ 149 kN over 41.5–43.5 s, 716 k evaluations for
-///   52 s); with 50 µm it does not (Q ≤ 65 kN, 666 k evaluations), nor with 100 µm;
-/// - the coupled thesis §3.5.2 Case 3 (1:40) over its first 12 s: 37 windows unconverged with
-///   50 µm, 39 with 25 µm, 112 with 100 µm (residual up to 5e-6 m instead of 2.8e-7 m: below
-///   τ0 the contact point follows the approach, i.e. the rail's vertical motion);
-/// - the largest force step per 2 µm across the 1:20 conformal flange root stays 7.3 kN, and
-///   the largest 1 µm step through the 1:40 tread → flange transition falls from 17.2 to
-///   12.1 kN (tests/geometry.rs).
-///
-/// Tread contacts keep the exact lowest point (σ < 2°): the vehicle benchmark on irregular
-/// straight track takes the same 27 234 steps with any of the three values.
+/// Why 50 µm (compared with 25 µm and 100 µm, docs/performance.md): a smaller floor lets a
+/// wheel hop on the S1002/UIC60 1:20 curve exit of the Alfa Pendular-like trailer; a larger
+/// one makes the contact point follow the rail's vertical motion over a wider range of
+/// approaches, and the coupled thesis §3.5.2 Case 3 then leaves more windows unconverged. The
+/// force steps across the conformal flange root and the tread → flange transition stay bounded
+/// (tests/geometry.rs). Tread contacts keep the exact lowest point (σ < 2°) with any of the
+/// three values.
 const VALLEY_DEPTH: f64 = 5.0e-5;
 /// Depth fraction κ of the valley window (see [`VALLEY_DEPTH`]).
 const VALLEY_DEPTH_FRACTION: f64 = 0.25;
@@ -55,7 +49,7 @@ const CONFORMAL_SPREAD_START: f64 = 0.035;
 /// S1002/UIC60 1:20 flange root.
 const CONFORMAL_SPREAD_FULL: f64 = 0.07;
 /// Spacing of the centroid lattice [m]: 0.25 mm, 15–30 points across a conformal valley (a
-/// 0.1 mm lattice costs 2.5× more and changes the largest force step of the tests by < 2 kN).
+/// finer lattice costs proportionally more and barely changes the force steps of the tests).
 /// The lattice is fixed in `S` (independent of the search grid), so the sums stay continuous
 /// in the pose at any spacing; the spacing only sets how finely the spline curvature (which
 /// rings over ~0.5 mm at profile joints) is averaged.

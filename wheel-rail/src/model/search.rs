@@ -39,11 +39,10 @@ const RAIL_BLOCK: f64 = 5.0e-4;
 /// Nodes spanning at most this many grid intervals are scanned point by point.
 ///
 /// With `SCAN_START = 16`: a start node whose sign `dg_sign` cannot prove is scanned as its two
-/// halves. Tuned on the wheelset poses of the mb-vehicle benchmark run (220 508 evaluations,
-/// callgrind): (leaf, start) = (8, 16) costs 8 % fewer instructions per evaluation than
-/// (4, 8), (2, 8), (4, 16) or (8, 32) — one point evaluation costs about as much as one node
-/// test, and smaller nodes rarely decide near a contact. The choice does not change results
-/// (tests/search.rs).
+/// halves. (leaf, start) = (8, 16) was chosen by instruction counts on the wheelset poses of
+/// the vehicle benchmark against other pairs of powers of two (docs/performance.md): one point
+/// evaluation costs about as much as one node test, and smaller nodes rarely decide near a
+/// contact. The choice does not change results (tests/search.rs).
 const SCAN_LEAF: usize = 8;
 /// Size (in grid intervals, a power of two) of the tree nodes the bounded scan starts from.
 const SCAN_START: usize = 16;
@@ -877,22 +876,22 @@ mod tests {
         None
     }
 
-    /// Regression (session 4): the refinement threw away a converged Newton iterate. Newton
-    /// from the bracket midpoint reached the root with a last step in [1e-12, 1e-8] m, the
-    /// next iterate sat on the root, its rounded `g'` (±1e-17) made it a bracket end, the next
-    /// Newton point equalled it, failed the strict "inside the bracket" test and was replaced
-    /// by bisection of a bracket still ~0.5 mm wide, which went on to another minimum of the
-    /// same 1 mm grid bracket (the flat S1002/UIC60 1:40 tread holds two there, 0.24 mm
-    /// apart). Now a Newton step below `NEWTON_TOL` ends the iteration.
+    /// Regression: the refinement must not throw away a converged Newton iterate. When Newton
+    /// from the bracket midpoint reaches the root with a last step in [1e-12, 1e-8] m, the
+    /// next iterate sits on the root and its rounded `g'` (±1e-17) can make it a bracket end;
+    /// the next Newton point then equals it and fails a strict "inside the bracket" test, and
+    /// bisection of a bracket still ~0.5 mm wide goes on to another minimum of the same 1 mm
+    /// grid bracket (the flat S1002/UIC60 1:40 tread holds two there, 0.24 mm apart). A
+    /// Newton step below `NEWTON_TOL` ends the iteration.
     ///
-    /// The cases are the first wheels of the mb-vehicle benchmark (contact micro-benchmark
-    /// and vehicle run) where this happened, as logged from the old code: 91 of its 652 000
-    /// refinements. Reference: plain Newton from the midpoint (it converges inside the bracket
-    /// for all of them); the refinement must return that root to 2e-9 m (the accepted step
-    /// bounds the remaining error; doubled for margin), where the old code was ≥ 0.19 mm off.
+    /// The cases are wheel poses of the vehicle benchmark where the defect showed, with the
+    /// result the defective refinement gave (`old`). Reference: plain Newton from the midpoint
+    /// (it converges inside the bracket for all of them); the refinement must return that root
+    /// to 2e-9 m (the accepted step bounds the remaining error; doubled for margin), where the
+    /// defective one was ≥ 0.19 mm off.
     #[test]
     fn refinement_keeps_the_root_newton_converged_to() {
-        let m = crate::config::ContactModelConfig::manchester()
+        let m = crate::ContactModelConfig::manchester()
             .build(std::path::Path::new("."))
             .expect("model");
         let (lo, hi) = (-7.8426153846154e-3, -6.845076923076938e-3);
