@@ -40,7 +40,6 @@ mod element;
 mod error;
 mod factor;
 mod fe_case;
-mod geometry;
 mod history;
 mod mass_damping;
 mod mesh;
@@ -70,12 +69,11 @@ pub use element::{
     beam_mass_local, beam_stiffness_local, frame_from_axis, rayleigh, rotate12, spring_block,
     BeamProperties, Mat12, Mat6,
 };
-pub use geometry::{from_layout, from_table, Frame, RailGeometry, StraightTrack};
 pub use mesh::{
     Beam, Component, Mesh, MeshSummary, Node, NodeKind, RailLine, SleeperRecord, Spring, GROUND,
     SLEEPER_FIT_TOLERANCE,
 };
-pub use model::{build_geometry, read_track_file, TrackModel};
+pub use model::{build_geometry, parse_track_config, read_track_file, TrackModel};
 
 // The solvers: static, Newmark (optionally windowed), rail points and loads.
 pub use factor::{Cholesky, FactorKind};

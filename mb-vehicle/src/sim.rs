@@ -12,7 +12,7 @@
 //! the stiff spin–creep mode (time constant `I_yy V/(2 f11 r0²)` ≈ 30 µs at 40 m/s) that would
 //! otherwise bound an explicit integrator's step.
 
-use crate::contact::{ContactModel, ContactState, PatchOut, SectionHint, WheelsetContactOut};
+use crate::contact::{ContactModel, ContactQuery, PatchOut, WheelsetContactOut};
 use crate::error::VehicleError;
 use crate::system::{MultibodySystem, BODY_STATE};
 use coupling::{ContactLoad, RailDeformation};
@@ -21,6 +21,7 @@ use ode_adams::{Adams, AdamsCheckpoint, AdamsOptions, OdeError, OdeSystem, RhsEr
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use track_geometry::TrackGeometry;
+use wheel_rail::{SectionHint, WheelsetState};
 
 /// Derailment criteria (checked at every output sample and at the end of every `advance_to`).
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
@@ -66,9 +67,8 @@ pub struct SimOptions {
     /// Absolute tolerance of the integrator on the velocity-level components (m/s, rad/s).
     /// Default 1e-6, like `atol`. On rigid track this tolerance on the wheelsets' vertical and
     /// roll velocities (the lightly damped 150–250 Hz wheelset-on-Hertz modes) sets the step
-    /// size. Measured on `vehicle-mbv1-straight` (first 3 s, against a reference run at
-    /// rtol 1e-8, atol 1e-9): 1e-5 saves 35 % of the steps but raises the largest wheel-load
-    /// (Q) error from 0.6 kN to 2.5 kN, 1e-4 to 15 kN; so the default is not loosened.
+    /// size. Loosening it saves steps but raises the wheel-load (Q) error against a tight
+    /// reference run several-fold (docs/performance.md), so the default is not loosened.
     pub velocity_atol: f64,
     /// Output interval [s] (0 = no sampled outputs). Default 0.005 s (200 Hz, the EN 14363
     /// minimum for random sampling).
@@ -386,27 +386,26 @@ impl Core {
                 return Err(off_track(s));
             }
             self.s_hint[k] = s;
-            let st = ContactState {
+            let st = WheelsetState {
                 position: kin.r,
                 rotation: kin.a,
                 velocity: kin.v,
                 omega: kin.omega_total(),
             };
+            let q = ContactQuery {
+                track: &self.track,
+                rails,
+                wheelset: k as u32,
+                s_hint: s,
+                state: &st,
+                t,
+            };
             self.contact
-                .evaluate_hinted(
-                    &self.track,
-                    rails,
-                    k as u32,
-                    s,
-                    &mut self.rail_hints[k],
-                    &st,
-                    t,
-                    &mut self.contact_out[k],
-                )
-                .map_err(|message| VehicleError::Contact {
+                .evaluate_hinted(&q, &mut self.rail_hints[k], &mut self.contact_out[k])
+                .map_err(|source| VehicleError::Contact {
                     time: t,
                     wheelset: k as u32,
-                    message,
+                    source,
                 })?;
             let out = &self.contact_out[k];
             if finds {
@@ -912,8 +911,7 @@ impl VehicleSim {
     ///
     /// When the integrator has just landed on `t`, its last evaluation (the final E of the PECE
     /// step) was at exactly this `(t, y)`, with the same rails: its cached kinematics, contact
-    /// results and derivative `f(t, y)` are reused instead of evaluating again (2001 of
-    /// 57 167 evaluations in the benchmark run).
+    /// results and derivative `f(t, y)` are reused instead of evaluating again.
     fn evaluate_now(&mut self, rails: &dyn RailDeformation, t: f64) -> Result<(), VehicleError> {
         let y = self.adams.y();
         if self.adams.stats().steps > 0 && self.core.evaluated_at(t, y) {
@@ -1219,26 +1217,26 @@ fn settle(
         let kin = *core.mb.kin(b);
         let up = core.track.centreline_frame(core.s_hint[k]).b;
         let load_at = |dz: f64, core: &mut Core| -> Result<f64, VehicleError> {
-            let st = ContactState {
+            let st = WheelsetState {
                 position: kin.r + up * dz,
                 rotation: kin.a,
                 velocity: kin.v,
                 omega: kin.omega_total(),
             };
+            let q = ContactQuery {
+                track: &core.track,
+                rails: &rails,
+                wheelset: k as u32,
+                s_hint: core.s_hint[k],
+                state: &st,
+                t: 0.0,
+            };
             core.contact
-                .evaluate(
-                    &core.track,
-                    &rails,
-                    k as u32,
-                    core.s_hint[k],
-                    &st,
-                    0.0,
-                    &mut core.contact_out[k],
-                )
-                .map_err(|message| VehicleError::Contact {
+                .evaluate(&q, &mut core.contact_out[k])
+                .map_err(|source| VehicleError::Contact {
                     time: 0.0,
                     wheelset: k as u32,
-                    message,
+                    source,
                 })?;
             Ok(core.contact_out[k].force.dot(&up))
         };
@@ -1259,13 +1257,12 @@ fn settle(
             tries += 1;
         }
         if flo < 0.0 || fhi > 0.0 {
-            return Err(VehicleError::Contact {
-                time: 0.0,
+            return Err(VehicleError::StaticContactHeight {
                 wheelset: k as u32,
-                message: format!(
-                    "cannot find the static contact height (load {flo:+.0} N at {lo} m, \
-                     {fhi:+.0} N at {hi} m)"
-                ),
+                load_low: flo,
+                low: lo,
+                load_high: fhi,
+                high: hi,
             });
         }
         // Bisection with a secant guess (Illinois-free; 60 iterations at most, to 1e-10 m).

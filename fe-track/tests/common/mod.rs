@@ -2,12 +2,12 @@
 #![allow(dead_code)]
 
 use fe_track::Rayleigh;
-use fe_track::StraightTrack;
 use fe_track::TrackModel;
 use fe_track::{frame_from_axis, BeamProperties};
 use fe_track::{Beam, Component, Mesh, Node, NodeKind, RailLine, Spring, GROUND};
 use nalgebra::Vector3;
 use std::sync::Arc;
+use track_geometry::StraightTrack;
 
 /// UIC60-like rail properties.
 pub fn rail_props() -> BeamProperties {
