@@ -1,12 +1,14 @@
-//! The FE track as a co-simulation participant: a [`TrackSide`] of `shm-protocol` around a
-//! real [`Newmark`] solver (thesis §3.4, Annex B; DESIGN §5).
+//! The FE track as a co-simulation participant: a [`TrackSide`] of the `coupling` contract
+//! around a real [`Newmark`] solver (thesis §3.4, Annex B; DESIGN §5).
 //!
 //! Per window `n → n+1`, iteration `k`: on `k = 0` the state at `t_n` is saved
 //! ([`Newmark::checkpoint_into`]), on `k > 0` it is restored ([`Newmark::restore`]); then one
 //! step under the contact loads at `t_{n+1}` ([`Newmark::step`], trapezoidal rule γ = 1/2,
 //! β = 1/4, eqs. 3.21–3.26) and the rail kinematics at each load's point
 //! ([`Newmark::rail_kinematics`]). On `Converged` one row per contact load is written to
-//! `track.csv`.
+//! `track.csv` (all rows of a window with one write). `finish` returns the headline values
+//! over the written rows: the largest |absolute| and |sent| rail displacement z at a contact
+//! point.
 //!
 //! **Initial state and reference.** The track starts at rest in static equilibrium
 //! ([`Newmark::initialise_static`]): under gravity alone for a `rest` start, under gravity
@@ -39,19 +41,19 @@
 //! `every` converged windows; the columns of `railsim fe`, [`crate::history`]).
 //!
 //! **Rail-geometry hash**: SHA-256 of the Table A.1 export of the geometry of the track
-//! config's `[track.geometry]` ([`shm_protocol::geometry`]); the vehicle side computes it from
-//! the same file.
+//! config's `[track.geometry]` ([`coupling::rail_geometry_hash`]); the vehicle side computes
+//! it from the same file.
 
 use crate::history::{resolve_points, HistorySpec, HistoryWriter};
 use crate::model::{read_track_file, TrackModel};
 use crate::newmark::{Checkpoint, Newmark, NewmarkParams};
-use coupling::{ContactLoad, RailKinematics, RailPoint};
+use coupling::{
+    rail_geometry_hash, track_geometry_from_config, AbortCode, ContactLoad, CouplingError,
+    Headlines, InitInfo, Participant, RailKinematics, RailPoint, Role, StartMode, TrackSide,
+    WindowCtx, MAX_CONTACT_POINTS,
+};
 use nalgebra::Vector3;
-use shm_protocol::driver::StartMode;
-use shm_protocol::dummy::{sha256, RowWriter};
-use shm_protocol::geometry::{rail_geometry_hash, track_geometry_from_config};
-use shm_protocol::msg::{AbortCode, InitInfo, Role, MAX_CONTACT_POINTS};
-use shm_protocol::{ProtocolError, TrackSide, WindowCtx};
+use run_output::{sha256, RowWriter};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -120,24 +122,22 @@ pub struct FeTrackSide {
     last_abs_z: Vec<f64>,
     out: Option<RowWriter>,
     out_path: Option<PathBuf>,
+    /// Rows written to `track.csv`.
+    rows: u64,
     max_abs_z: f64,
+    max_sent_z: f64,
     out_dir: Option<PathBuf>,
     history_spec: HistorySpec,
     history_nodes: Vec<usize>,
     history: Option<HistoryWriter>,
 }
 
-fn solver_err(ctx: &WindowCtx, e: impl std::fmt::Display) -> ProtocolError {
-    ProtocolError::Solver {
-        side: "fe-track".into(),
-        window: ctx.window,
-        iteration: ctx.iteration,
-        reason: e.to_string(),
-    }
+fn solver_err(ctx: &WindowCtx, e: impl Into<coupling::BoxError>) -> CouplingError {
+    CouplingError::solver("fe-track", ctx.window, ctx.iteration, e)
 }
 
-fn cfg_err(file: &Path, e: impl std::fmt::Display) -> ProtocolError {
-    ProtocolError::Config {
+fn cfg_err(file: &Path, e: impl std::fmt::Display) -> CouplingError {
+    CouplingError::Config {
         file: file.display().to_string(),
         field: "track".into(),
         expected: e.to_string(),
@@ -145,19 +145,18 @@ fn cfg_err(file: &Path, e: impl std::fmt::Display) -> ProtocolError {
 }
 
 impl FeTrackSide {
-    /// Build the track from the config file `config` for windows of `dt` [s]; writes
-    /// `track.csv` into `out_dir` when given.
+    /// Build the track from the config file `config` (the `fe-track` format; its
+    /// `[track.geometry]` is the rail geometry) for `windows` windows of `dt` [s] (the FE time
+    /// step) and the run's `start`; writes `track.csv` (and the histories of
+    /// `[track.cosim.output]`) into `out_dir` when given.
     pub fn new(
         config: &Path,
         dt: f64,
         windows: u64,
         start: StartMode,
         out_dir: Option<&Path>,
-    ) -> Result<Self, ProtocolError> {
-        let text = std::fs::read_to_string(config).map_err(|source| ProtocolError::Io {
-            path: config.into(),
-            source,
-        })?;
+    ) -> Result<Self, CouplingError> {
+        let text = std::fs::read_to_string(config).map_err(CouplingError::io(config))?;
         let tc = read_track_file(config).map_err(|e| cfg_err(config, e))?;
         let base = config.parent().map(Path::to_path_buf).unwrap_or_default();
         let file = config.display().to_string();
@@ -195,35 +194,14 @@ impl FeTrackSide {
             last_abs_z: Vec::with_capacity(MAX_CONTACT_POINTS),
             out: None,
             out_path: out_dir.map(|d| d.join("track.csv")),
+            rows: 0,
             max_abs_z: 0.0,
+            max_sent_z: 0.0,
             out_dir: out_dir.map(Path::to_path_buf),
             history_spec: cosim.output,
             history_nodes,
             history: None,
         })
-    }
-
-    /// Build the track side of a co-simulation case (`[track] solver = "fe-track"`), with
-    /// the case's Δt, windows and start mode.
-    pub fn from_case(
-        case: &shm_protocol::case::LoadedCase,
-        out_dir: Option<&Path>,
-    ) -> Result<Self, ProtocolError> {
-        let shm_protocol::case::TrackSpec::FeTrack(f) = &case.case.track else {
-            return Err(ProtocolError::Config {
-                file: case.path.display().to_string(),
-                field: "track.solver".into(),
-                expected: "`fe-track`".into(),
-            });
-        };
-        let c = case.run_coupling()?;
-        FeTrackSide::new(
-            &case.resolve(&f.config),
-            c.time_step,
-            c.windows,
-            c.start,
-            out_dir,
-        )
     }
 
     /// The solver.
@@ -235,13 +213,19 @@ impl FeTrackSide {
     pub fn max_abs_displacement_z(&self) -> f64 {
         self.max_abs_z
     }
+
+    /// Largest |rail displacement z| at a contact point as sent to the vehicle (measured from
+    /// the initial equilibrium, module doc) over the converged windows [m].
+    pub fn max_abs_dynamic_displacement_z(&self) -> f64 {
+        self.max_sent_z
+    }
 }
 
-impl TrackSide for FeTrackSide {
+impl Participant for FeTrackSide {
     fn name(&self) -> &str {
         "fe-track"
     }
-    fn announce(&mut self) -> Result<(Role, InitInfo), ProtocolError> {
+    fn announce(&mut self) -> Result<(Role, InitInfo), CouplingError> {
         Ok((
             Role::Track,
             InitInfo {
@@ -254,20 +238,7 @@ impl TrackSide for FeTrackSide {
             },
         ))
     }
-    fn initial_loads(&mut self, loads: &[ContactLoad]) -> Result<(), ProtocolError> {
-        if !loads.is_empty() && self.start != StartMode::StaticEquilibrium {
-            return Err(ProtocolError::Solver {
-                side: "fe-track".into(),
-                window: 0,
-                iteration: 0,
-                reason: "t0 contact loads received, but the case's coupling.start is `rest`".into(),
-            });
-        }
-        self.init_loads.clear();
-        self.init_loads.extend_from_slice(loads);
-        Ok(())
-    }
-    fn accept(&mut self, _run: &InitInfo) -> Result<(), ProtocolError> {
+    fn accept(&mut self, _run: &InitInfo) -> Result<(), CouplingError> {
         let loads: &[ContactLoad] = match self.start {
             StartMode::Rest => &[],
             StartMode::StaticEquilibrium => &self.init_loads,
@@ -306,7 +277,7 @@ impl TrackSide for FeTrackSide {
             }
         }
         if let Some(p) = &self.out_path {
-            self.out = Some(RowWriter::create(p, TRACK_CSV_HEADER)?);
+            self.out = Some(RowWriter::create(p, TRACK_CSV_HEADER).map_err(CouplingError::output)?);
         }
         if let (Some(dir), false) = (&self.out_dir, self.history_spec.is_empty()) {
             let ctx = WindowCtx::new(0, 0, self.dt);
@@ -322,12 +293,80 @@ impl TrackSide for FeTrackSide {
         }
         Ok(())
     }
+    fn converged(&mut self, window: u64) -> Result<(), CouplingError> {
+        if let Some(h) = self.history.as_mut() {
+            let every = self.history_spec.every;
+            if (window + 1).is_multiple_of(every) || window + 1 == self.windows {
+                h.write(&self.nm)
+                    .map_err(|e| solver_err(&WindowCtx::new(window, 0, self.dt), e))?;
+            }
+        }
+        for (k, za) in self.last_kin.iter().zip(&self.last_abs_z) {
+            self.max_abs_z = self.max_abs_z.max(za.abs());
+            self.max_sent_z = self.max_sent_z.max(k.displacement[2].abs());
+        }
+        if let Some(o) = self.out.as_mut() {
+            use std::fmt::Write as _;
+            let t = (window + 1) as f64 * self.dt;
+            for ((l, k), za) in self
+                .last_loads
+                .iter()
+                .zip(&self.last_kin)
+                .zip(&self.last_abs_z)
+            {
+                self.rows += 1;
+                let r = o.rows();
+                let _ = writeln!(
+                    r,
+                    "{window},{t:e},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
+                    l.wheel,
+                    l.patch,
+                    l.point.rail,
+                    l.point.s,
+                    l.force[2],
+                    k.displacement[1],
+                    k.displacement[2],
+                    k.velocity[2],
+                    za
+                );
+            }
+            o.end_window().map_err(CouplingError::output)?;
+        }
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<Headlines, CouplingError> {
+        if let Some(h) = self.history.as_mut() {
+            h.flush()
+                .map_err(|e| solver_err(&WindowCtx::new(self.windows, 0, self.dt), e))?;
+        }
+        let written = (self.rows > 0).then_some(());
+        Ok(Headlines {
+            rail_max_abs_displacement_z: written.map(|_| self.max_abs_z),
+            rail_max_abs_dynamic_displacement_z: written.map(|_| self.max_sent_z),
+            wheel_max_vertical_load: None,
+        })
+    }
+    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
+}
+
+impl TrackSide for FeTrackSide {
+    fn initial_loads(&mut self, loads: &[ContactLoad]) -> Result<(), CouplingError> {
+        if !loads.is_empty() && self.start != StartMode::StaticEquilibrium {
+            return Err(CouplingError::UnexpectedInitialLoads {
+                side: "fe-track".into(),
+                why: "t0 contact loads received, but the case's coupling.start is `rest`",
+            });
+        }
+        self.init_loads.clear();
+        self.init_loads.extend_from_slice(loads);
+        Ok(())
+    }
     fn solve(
         &mut self,
         ctx: &WindowCtx,
         loads: &[ContactLoad],
         out: &mut Vec<RailKinematics>,
-    ) -> Result<f64, ProtocolError> {
+    ) -> Result<f64, CouplingError> {
         let t0 = Instant::now();
         if ctx.iteration == 0 {
             // A window shift happens only here, before the checkpoint at t_n.
@@ -376,52 +415,4 @@ impl TrackSide for FeTrackSide {
         self.last_kin.extend_from_slice(out);
         Ok(t0.elapsed().as_secs_f64())
     }
-    fn converged(&mut self, window: u64) -> Result<(), ProtocolError> {
-        if let Some(h) = self.history.as_mut() {
-            let every = self.history_spec.every;
-            if (window + 1).is_multiple_of(every) || window + 1 == self.windows {
-                h.write(&self.nm)
-                    .map_err(|e| solver_err(&WindowCtx::new(window, 0, self.dt), e))?;
-            }
-        }
-        for z in &self.last_abs_z {
-            self.max_abs_z = self.max_abs_z.max(z.abs());
-        }
-        if let Some(o) = self.out.as_mut() {
-            use std::fmt::Write as _;
-            let t = (window + 1) as f64 * self.dt;
-            for ((l, k), za) in self
-                .last_loads
-                .iter()
-                .zip(&self.last_kin)
-                .zip(&self.last_abs_z)
-            {
-                let r = o.row();
-                r.clear();
-                let _ = writeln!(
-                    r,
-                    "{window},{t:e},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
-                    l.wheel,
-                    l.patch,
-                    l.point.rail,
-                    l.point.s,
-                    l.force[2],
-                    k.displacement[1],
-                    k.displacement[2],
-                    k.velocity[2],
-                    za
-                );
-                o.commit()?;
-            }
-        }
-        Ok(())
-    }
-    fn finish(&mut self) -> Result<(), ProtocolError> {
-        if let Some(h) = self.history.as_mut() {
-            h.flush()
-                .map_err(|e| solver_err(&WindowCtx::new(self.windows, 0, self.dt), e))?;
-        }
-        Ok(())
-    }
-    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
 }

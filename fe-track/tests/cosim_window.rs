@@ -5,11 +5,9 @@
 //! side agrees with the full-domain side to the window tolerance of `tests/window.rs`.
 
 use coupling::{ContactLoad, RailKinematics};
+use coupling::{InitInfo, Participant, StartMode, TrackSide, WindowCtx};
 use fe_track::cosim::FeTrackSide;
 use fe_track::moving::{MovingLoad, MovingLoads};
-use shm_protocol::driver::StartMode;
-use shm_protocol::msg::InitInfo;
-use shm_protocol::{TrackSide, WindowCtx};
 use std::path::{Path, PathBuf};
 
 const WINDOWS: u64 = 400;

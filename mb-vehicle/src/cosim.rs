@@ -1,5 +1,5 @@
-//! The MB vehicle as a co-simulation participant: a [`VehicleSide`] of `shm-protocol` around
-//! a real [`VehicleSim`] (thesis §3.4, Annex B; DESIGN §5).
+//! The MB vehicle as a co-simulation participant: a [`VehicleSide`] of the `coupling` contract
+//! around a real [`VehicleSim`] (thesis §3.4, Annex B; DESIGN §5).
 //!
 //! Per window `n → n+1`, iteration `k`: on `k = 0` the simulation is checkpointed
 //! ([`VehicleSim::checkpoint`]), on `k > 0` restored ([`VehicleSim::restore`]); it then
@@ -13,20 +13,25 @@
 //! `x(t) = x_n + (t − t_n)/(t_{n+1} − t_n) · (x_{n+1} − x_n)` — the same rule as the protocol's
 //! `DummyVehicle`. A (wheel, rail) pair without a guess keeps its value at `t_n`.
 //!
+//! On `Converged` one row per contact load is written to `vehicle.csv` (all rows of a window
+//! with one write); `finish` returns the largest vertical wheel load over the written windows
+//! (per window, the sum over a wheel's patches).
+//!
 //! t0: the vehicle is built settled on rigid rails, so it is in contact at t0; it announces
 //! its contact count and sends its t0 loads with the handshake ([`VehicleSide::initial_loads`]),
 //! which the driver accepts only for `coupling.start = "static_equilibrium"`.
 //!
 //! Rail-geometry hash: SHA-256 of the Table A.1 export of the geometry of the case's track
-//! config ([`shm_protocol::geometry`]), the same file the FE side builds its mesh on.
+//! config ([`coupling::rail_geometry_hash`]), the same file the FE side builds its mesh on.
 
 use crate::config::VehicleConfig;
 use crate::sim::{SimOptions, VehicleCheckpoint, VehicleSim};
-use coupling::{ContactLoad, RailDeformation, RailKinematics};
-use shm_protocol::dummy::{sha256, RowWriter};
-use shm_protocol::geometry::{rail_geometry_hash, track_geometry_from_config};
-use shm_protocol::msg::{AbortCode, InitInfo, Role, MAX_CONTACT_POINTS, MAX_WHEELS};
-use shm_protocol::{ProtocolError, VehicleSide, WindowCtx};
+use coupling::{
+    rail_geometry_hash, track_geometry_from_config, AbortCode, ContactLoad, CouplingError,
+    Headlines, InitInfo, Participant, RailDeformation, RailKinematics, Role, VehicleSide,
+    WindowCtx, MAX_CONTACT_POINTS, MAX_WHEELS,
+};
+use run_output::{sha256, RowWriter};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -123,16 +128,15 @@ pub struct MbVehicleSide {
     loads: Vec<ContactLoad>,
     out: Option<RowWriter>,
     out_path: Option<PathBuf>,
+    /// Windows written to `vehicle.csv`.
+    rows: u64,
     max_wheel_load: f64,
+    /// Per window: (wheel, vertical load summed over its patches) [N].
+    wheel_loads: Vec<(u32, f64)>,
 }
 
-fn solver_err(ctx: &WindowCtx, e: impl std::fmt::Display) -> ProtocolError {
-    ProtocolError::Solver {
-        side: "mb-vehicle".into(),
-        window: ctx.window,
-        iteration: ctx.iteration,
-        reason: e.to_string(),
-    }
+fn solver_err(ctx: &WindowCtx, e: impl Into<coupling::BoxError>) -> CouplingError {
+    CouplingError::solver("mb-vehicle", ctx.window, ctx.iteration, e)
 }
 
 /// What the vehicle side is built from.
@@ -158,8 +162,8 @@ pub struct MbVehicleSetup<'a> {
 
 impl MbVehicleSide {
     /// Build the vehicle; writes `vehicle.csv` into `out_dir` when given.
-    pub fn new(s: &MbVehicleSetup<'_>, out_dir: Option<&Path>) -> Result<Self, ProtocolError> {
-        let cfg_err = |file: &Path, field: &str, e: &dyn std::fmt::Display| ProtocolError::Config {
+    pub fn new(s: &MbVehicleSetup<'_>, out_dir: Option<&Path>) -> Result<Self, CouplingError> {
+        let cfg_err = |file: &Path, field: &str, e: &dyn std::fmt::Display| CouplingError::Config {
             file: file.display().to_string(),
             field: field.into(),
             expected: e.to_string(),
@@ -204,46 +208,10 @@ impl MbVehicleSide {
             loads,
             out: None,
             out_path: out_dir.map(|d| d.join("vehicle.csv")),
+            rows: 0,
             max_wheel_load: 0.0,
+            wheel_loads: Vec::with_capacity(MAX_WHEELS),
         })
-    }
-
-    /// Build the vehicle side of a co-simulation case (`[vehicle] solver = "mb-vehicle"`); the
-    /// rail geometry is the case's `[track] config`.
-    pub fn from_case(
-        case: &shm_protocol::case::LoadedCase,
-        out_dir: Option<&Path>,
-    ) -> Result<Self, ProtocolError> {
-        let err = |field: &str, expected: &str| ProtocolError::Config {
-            file: case.path.display().to_string(),
-            field: field.into(),
-            expected: expected.into(),
-        };
-        let Some(shm_protocol::case::VehicleSpec::MbVehicle(m)) = &case.case.vehicle else {
-            return Err(err("vehicle.solver", "`mb-vehicle`"));
-        };
-        let shm_protocol::case::TrackSpec::FeTrack(f) = &case.case.track else {
-            return Err(err(
-                "track.solver",
-                "`fe-track` (the vehicle takes its rail geometry from the track config)",
-            ));
-        };
-        let c = case.run_coupling()?;
-        let vehicle_config = case.resolve(&m.config);
-        let track_config = case.resolve(&f.config);
-        MbVehicleSide::new(
-            &MbVehicleSetup {
-                vehicle_config: &vehicle_config,
-                contact: &m.contact,
-                profile_dir: &case.dir,
-                track_config: &track_config,
-                speed: m.speed,
-                start_leading: m.start,
-                dt: c.time_step,
-                windows: c.windows,
-            },
-            out_dir,
-        )
     }
 
     /// The simulation.
@@ -251,17 +219,18 @@ impl MbVehicleSide {
         &self.sim
     }
 
-    /// Largest vertical contact load on a rail over the converged windows [N].
+    /// Largest vertical wheel load over the converged windows: per window, `0 − Σ F_z` over the
+    /// wheel's contact patches, in the order of the loads [N].
     pub fn max_wheel_load(&self) -> f64 {
         self.max_wheel_load
     }
 }
 
-impl VehicleSide for MbVehicleSide {
+impl Participant for MbVehicleSide {
     fn name(&self) -> &str {
         "mb-vehicle"
     }
-    fn announce(&mut self) -> Result<(Role, InitInfo), ProtocolError> {
+    fn announce(&mut self) -> Result<(Role, InitInfo), CouplingError> {
         let s = self.sim.wheelset_s();
         let wheels = (2 * s.len()).min(MAX_WHEELS);
         let mut info = InitInfo {
@@ -279,15 +248,65 @@ impl VehicleSide for MbVehicleSide {
         }
         Ok((Role::Vehicle, info))
     }
-    fn initial_loads(&mut self, out: &mut Vec<ContactLoad>) -> Result<(), ProtocolError> {
-        out.clear();
-        out.extend_from_slice(&self.loads);
+    fn accept(&mut self, _run: &InitInfo) -> Result<(), CouplingError> {
+        if let Some(p) = &self.out_path {
+            self.out =
+                Some(RowWriter::create(p, VEHICLE_CSV_HEADER).map_err(CouplingError::output)?);
+        }
         Ok(())
     }
-    fn accept(&mut self, _run: &InitInfo) -> Result<(), ProtocolError> {
-        if let Some(p) = &self.out_path {
-            self.out = Some(RowWriter::create(p, VEHICLE_CSV_HEADER)?);
+    fn converged(&mut self, window: u64) -> Result<(), CouplingError> {
+        // The kinematics used up to t_{n+1} become the start of the next window.
+        for (k, r) in &self.rails.end {
+            match self.rails.start.iter_mut().find(|(kk, _)| kk == k) {
+                Some(e) => e.1 = *r,
+                None => self.rails.start.push((*k, *r)),
+            }
         }
+        self.wheel_loads.clear();
+        for l in &self.loads {
+            match self.wheel_loads.iter_mut().find(|(w, _)| *w == l.wheel) {
+                Some((_, f)) => *f -= l.force[2],
+                None => self.wheel_loads.push((l.wheel, 0.0 - l.force[2])),
+            }
+        }
+        for (_, f) in &self.wheel_loads {
+            self.max_wheel_load = self.max_wheel_load.max(*f);
+        }
+        if let Some(o) = self.out.as_mut() {
+            use std::fmt::Write as _;
+            let t = (window + 1) as f64 * self.dt;
+            for l in &self.loads {
+                let _ = writeln!(
+                    o.rows(),
+                    "{window},{t:e},{},{},{},{:e},{:e},{:e},{:e}",
+                    l.wheel,
+                    l.patch,
+                    l.point.rail,
+                    l.point.s,
+                    l.force[0],
+                    l.force[1],
+                    l.force[2]
+                );
+            }
+            self.rows += self.loads.len() as u64;
+            o.end_window().map_err(CouplingError::output)?;
+        }
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<Headlines, CouplingError> {
+        Ok(Headlines {
+            wheel_max_vertical_load: (self.rows > 0).then_some(self.max_wheel_load),
+            ..Headlines::default()
+        })
+    }
+    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
+}
+
+impl VehicleSide for MbVehicleSide {
+    fn initial_loads(&mut self, out: &mut Vec<ContactLoad>) -> Result<(), CouplingError> {
+        out.clear();
+        out.extend_from_slice(&self.loads);
         Ok(())
     }
     fn advance(
@@ -296,7 +315,7 @@ impl VehicleSide for MbVehicleSide {
         points: &[ContactLoad],
         rails: &[RailKinematics],
         out: &mut Vec<ContactLoad>,
-    ) -> Result<f64, ProtocolError> {
+    ) -> Result<f64, CouplingError> {
         let t0 = Instant::now();
         match (&mut self.checkpoint, ctx.iteration) {
             (Some(c), 0) => self.sim.checkpoint_into(c),
@@ -322,37 +341,6 @@ impl VehicleSide for MbVehicleSide {
         self.loads.extend_from_slice(out);
         Ok(t0.elapsed().as_secs_f64())
     }
-    fn converged(&mut self, window: u64) -> Result<(), ProtocolError> {
-        // The kinematics used up to t_{n+1} become the start of the next window.
-        for (k, r) in &self.rails.end {
-            match self.rails.start.iter_mut().find(|(kk, _)| kk == k) {
-                Some(e) => e.1 = *r,
-                None => self.rails.start.push((*k, *r)),
-            }
-        }
-        for l in &self.loads {
-            self.max_wheel_load = self.max_wheel_load.max(-l.force[2]);
-        }
-        if let Some(o) = self.out.as_mut() {
-            use std::fmt::Write as _;
-            let t = (window + 1) as f64 * self.dt;
-            for l in &self.loads {
-                let r = o.row();
-                r.clear();
-                let _ = writeln!(
-                    r,
-                    "{window},{t:e},{},{},{},{:e},{:e},{:e},{:e}",
-                    l.wheel, l.patch, l.point.rail, l.point.s, l.force[0], l.force[1], l.force[2]
-                );
-                o.commit()?;
-            }
-        }
-        Ok(())
-    }
-    fn finish(&mut self) -> Result<(), ProtocolError> {
-        Ok(())
-    }
-    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
 }
 
 #[cfg(test)]

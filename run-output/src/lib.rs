@@ -15,6 +15,59 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// SHA-256 of a text (model hashes of the co-simulation participants).
+pub fn sha256(text: &str) -> [u8; 32] {
+    Sha256::digest(text.as_bytes()).into()
+}
+
+/// Appends CSV rows to a file, one coupling window at a time: the rows of a window are
+/// collected with [`RowWriter::rows`] and written with one `write_all` by
+/// [`RowWriter::end_window`] (unbuffered otherwise), so a killed process leaves only whole
+/// windows of whole rows.
+#[derive(Debug)]
+pub struct RowWriter {
+    file: std::fs::File,
+    path: PathBuf,
+    rows: String,
+}
+
+impl RowWriter {
+    /// Create the file with a header line. I/O errors name `path`.
+    pub fn create(path: &Path, header: &str) -> Result<Self, OutputError> {
+        use std::io::Write as _;
+        let io = |source| OutputError::Io {
+            path: path.into(),
+            source,
+        };
+        let mut file = std::fs::File::create(path).map_err(io)?;
+        file.write_all(header.as_bytes()).map_err(io)?;
+        Ok(RowWriter {
+            file,
+            path: path.into(),
+            rows: String::with_capacity(4096),
+        })
+    }
+
+    /// The rows of the current window so far: append whole rows, each ending in `\n`.
+    pub fn rows(&mut self) -> &mut String {
+        &mut self.rows
+    }
+
+    /// Write the current window's rows and start the next window. I/O errors name the file.
+    pub fn end_window(&mut self) -> Result<(), OutputError> {
+        use std::io::Write as _;
+        let r = self
+            .file
+            .write_all(self.rows.as_bytes())
+            .map_err(|source| OutputError::Io {
+                path: self.path.clone(),
+                source,
+            });
+        self.rows.clear();
+        r
+    }
+}
+
 /// Errors of the output layer.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {

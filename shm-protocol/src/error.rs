@@ -1,10 +1,11 @@
 //! The one error enum of the crate.
 
-use crate::msg::{AbortCode, MessageKind, Role};
+use crate::msg::MessageKind;
+use coupling::{AbortCode, CouplingError, Role};
 use std::path::PathBuf;
 
-/// Everything that can go wrong in the protocol, the transports, the coupling driver and the
-/// recording files. Each variant carries the facts needed to diagnose it.
+/// Everything that can go wrong in the messages and the transports, and the coupling errors of
+/// a run driven over them. Each variant carries the facts needed to diagnose it.
 #[derive(Debug, thiserror::Error)]
 pub enum ProtocolError {
     /// A message did not start with the protocol's magic number (not a railsim message).
@@ -40,41 +41,6 @@ pub enum ProtocolError {
         expected: Role,
         /// Announced role.
         found: Role,
-    },
-    /// The two sides were built from different models (track hash mismatch), or a recording does
-    /// not belong to this track.
-    #[error("model hash mismatch ({what}): {left_name} has {left}, {right_name} has {right}")]
-    ModelHashMismatch {
-        /// What was compared, e.g. "track geometry".
-        what: String,
-        /// First party.
-        left_name: String,
-        /// Its hash (hex).
-        left: String,
-        /// Second party.
-        right_name: String,
-        /// Its hash (hex).
-        right: String,
-    },
-    /// The sizes announced in the init stage disagree.
-    #[error("init mismatch from {peer}: field `{field}` is {found}, expected {expected}")]
-    InitMismatch {
-        /// Which peer.
-        peer: String,
-        /// The field.
-        field: &'static str,
-        /// Its value.
-        found: String,
-        /// The expected value.
-        expected: String,
-    },
-    /// Contact at the initial time (Annex B: no contact is allowed at t0).
-    #[error("{peer} reports {count} contact load(s) at t0; no contact is allowed at the initial time (thesis Annex B) unless the case sets coupling.start = \"static_equilibrium\"")]
-    ContactAtStart {
-        /// Which peer.
-        peer: String,
-        /// Number of non-zero loads at t0.
-        count: u32,
     },
     /// A message's item count exceeds the fixed capacity.
     #[error("{kind:?} message from {from}: count {count} exceeds capacity {capacity}")]
@@ -224,68 +190,6 @@ pub enum ProtocolError {
         /// The error text.
         detail: String,
     },
-    /// A solver failed inside a window.
-    #[error("{side} failed at window {window} iteration {iteration}: {reason}")]
-    Solver {
-        /// Which side.
-        side: String,
-        /// Window.
-        window: u64,
-        /// Iteration.
-        iteration: u32,
-        /// Why.
-        reason: String,
-    },
-    /// Implicit coupling did not converge within the iteration limit (policy `strict`).
-    #[error("coupling did not converge at window {window} (t = {time:.6} s) after {iterations} iterations: displacement residual {res_d:.3e} m (tol {tol_d:.1e}), velocity residual {res_v:.3e} m/s (tol {tol_v:.1e})")]
-    NotConverged {
-        /// Window.
-        window: u64,
-        /// Window end time [s].
-        time: f64,
-        /// Iterations done.
-        iterations: u32,
-        /// Displacement residual [m].
-        res_d: f64,
-        /// Velocity residual [m/s].
-        res_v: f64,
-        /// Displacement tolerance [m].
-        tol_d: f64,
-        /// Velocity tolerance [m/s].
-        tol_v: f64,
-    },
-    /// The coupled iteration diverged (non-finite or exploding residuals).
-    #[error("coupling diverged at window {window} (t = {time:.6} s), iteration {iteration}: displacement residual {res_d:.3e} m, velocity residual {res_v:.3e} m/s")]
-    Diverged {
-        /// Window.
-        window: u64,
-        /// Window end time [s].
-        time: f64,
-        /// Iteration.
-        iteration: u32,
-        /// Displacement residual [m].
-        res_d: f64,
-        /// Velocity residual [m/s].
-        res_v: f64,
-    },
-    /// A configuration value is invalid.
-    #[error("{file}: field `{field}`: {expected}")]
-    Config {
-        /// The file (or "<coupling>" for programmatic configs).
-        file: String,
-        /// The field.
-        field: String,
-        /// What was expected.
-        expected: String,
-    },
-    /// A recording file is malformed.
-    #[error("recording {path}: {detail}")]
-    Recording {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        detail: String,
-    },
     /// File I/O failed.
     #[error("{path}: {source}")]
     Io {
@@ -295,23 +199,49 @@ pub enum ProtocolError {
         #[source]
         source: std::io::Error,
     },
+    /// The coupling failed (handshake, convergence, a solver, a recording).
+    #[error(transparent)]
+    Coupling(CouplingError),
+}
+
+impl From<CouplingError> for ProtocolError {
+    /// A coupling error; a transport error that crossed the coupling layer (a proxy's
+    /// [`CouplingError::Peer`]) comes back as itself.
+    fn from(e: CouplingError) -> Self {
+        match e {
+            CouplingError::Peer { code, source } => match source.downcast::<ProtocolError>() {
+                Ok(p) => *p,
+                Err(source) => ProtocolError::Coupling(CouplingError::Peer { code, source }),
+            },
+            other => ProtocolError::Coupling(other),
+        }
+    }
+}
+
+impl From<ProtocolError> for CouplingError {
+    /// A transport error as seen by the coupling layer: boxed as the `source` of
+    /// [`CouplingError::Peer`] with its abort code; a coupling error unwrapped.
+    fn from(e: ProtocolError) -> Self {
+        match e {
+            ProtocolError::Coupling(c) => c,
+            other => CouplingError::Peer {
+                code: other.abort_code(),
+                source: Box::new(other),
+            },
+        }
+    }
 }
 
 impl ProtocolError {
     /// The abort code that best describes this error, sent to peers when the run stops.
     pub fn abort_code(&self) -> AbortCode {
         match self {
-            ProtocolError::NotConverged { .. } => AbortCode::NotConverged,
-            ProtocolError::Diverged { .. } => AbortCode::Diverged,
             ProtocolError::PeerDead { .. } => AbortCode::PeerDied,
             ProtocolError::Deadline { .. } | ProtocolError::PeerHung { .. } => AbortCode::Deadline,
-            ProtocolError::Solver { .. } => AbortCode::SolverFailure,
             ProtocolError::HostFailed { code, .. } => *code,
-            ProtocolError::VersionMismatch { .. }
-            | ProtocolError::ModelHashMismatch { .. }
-            | ProtocolError::InitMismatch { .. }
-            | ProtocolError::RoleMismatch { .. }
-            | ProtocolError::ContactAtStart { .. } => AbortCode::HandshakeFailed,
+            ProtocolError::VersionMismatch { .. } | ProtocolError::RoleMismatch { .. } => {
+                AbortCode::HandshakeFailed
+            }
             ProtocolError::CountOverCapacity { .. }
             | ProtocolError::NonFinite { .. }
             | ProtocolError::OutOfRange { .. }
@@ -319,7 +249,11 @@ impl ProtocolError {
             | ProtocolError::UnknownKind { .. }
             | ProtocolError::SequenceGap { .. }
             | ProtocolError::Unexpected { .. } => AbortCode::InvalidMessage,
-            _ => AbortCode::Other,
+            ProtocolError::Coupling(c) => c.abort_code(),
+            ProtocolError::PeerAborted { .. }
+            | ProtocolError::ChannelClosed { .. }
+            | ProtocolError::Ipc { .. }
+            | ProtocolError::Io { .. } => AbortCode::Other,
         }
     }
 }

@@ -1,65 +1,35 @@
 //! Wire message types: `#[repr(C)]`, `ZeroCopySend`, fixed capacity, no heap data.
 //!
-//! One message type, [`Message`], travels in both directions. Its [`Header`] says what it is
+//! The message embeds the exchanged types of the `coupling` contract directly
+//! ([`coupling::ContactLoad`], [`coupling::RailKinematics`], [`coupling::InitInfo`]); their
+//! `ZeroCopySend` derive comes with coupling's `zero-copy` feature. One message type,
+//! [`Message`], travels in both directions. Its [`Header`] says what it is
 //! ([`MessageKind`]), who sent it ([`Role`]), the protocol version, the window `n` and
 //! iteration `k` it belongs to, and how many items of the fixed-size arrays are in use.
 //! Everything a receiver reads is validated by [`Message::check`] before use: magic number,
 //! version, kind, counts against capacity, finiteness of every used value, and index ranges.
 //!
-//! Sizes (checked by a test): [`WireContactLoad`] 88 B, [`WireRailKinematics`] 72 B,
-//! [`Header`] 56 B, [`InitInfo`] 608 B, [`Message`] 21 272 B.
+//! Sizes (checked by a test): [`ContactLoad`] 88 B, [`RailKinematics`] 72 B, [`Header`] 56 B,
+//! [`InitInfo`] 608 B, [`Message`] 21 272 B.
 
 // The ZeroCopySend derive emits an `unsafe impl` (the trait is unsafe because the type must be
 // self-contained and position independent: true for these plain `#[repr(C)]` arrays of numbers).
 #![allow(unsafe_code)]
 
 use crate::error::ProtocolError;
-use coupling::{ContactLoad, RailKinematics, RailPoint};
+#[cfg(doc)]
+use coupling::AbortCode;
+use coupling::{
+    ContactLoad, DriverReport, Headlines, InitInfo, RailKinematics, Role, MAX_CONTACT_POINTS,
+    MAX_WHEELS, PROTOCOL_VERSION,
+};
 use iceoryx2::prelude::ZeroCopySend;
-
-/// Protocol version. Bump on any change of the wire layout or of the message semantics.
-pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Magic number at the start of every message: ASCII "RSIM".
 pub const MAGIC: u32 = 0x5253_494D;
 
-/// Capacity of the contact-point arrays: a six-car trainset has 6 cars × 4 axles × 2 wheels ×
-/// up to 2 patches (tread and flange) = 96 points; 128 leaves headroom.
-pub const MAX_CONTACT_POINTS: usize = 128;
-
-/// Capacity of the per-wheel arrays of the init stage: 6 cars × 4 axles × 2 wheels = 48; 64 leaves
-/// headroom.
-pub const MAX_WHEELS: usize = 64;
-
 /// Capacity of the free text of abort messages [bytes, UTF-8].
 pub const TEXT_CAPACITY: usize = 128;
-
-/// Who sends a message.
-#[repr(u32)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Role {
-    /// The coupling driver (the `railsim` orchestrator).
-    Driver = 1,
-    /// The FE track solver.
-    Track = 2,
-    /// The MB vehicle solver.
-    Vehicle = 3,
-    /// A force replayer standing in for the vehicle.
-    Replayer = 4,
-}
-
-impl Role {
-    /// Decode a raw role value.
-    pub fn from_raw(v: u32) -> Option<Role> {
-        Some(match v {
-            1 => Role::Driver,
-            2 => Role::Track,
-            3 => Role::Vehicle,
-            4 => Role::Replayer,
-            _ => return None,
-        })
-    }
-}
 
 /// What a message is.
 #[repr(u32)]
@@ -127,134 +97,6 @@ pub enum Control {
     Iterate = 1,
 }
 
-/// Reason code of an abort.
-#[repr(u32)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum AbortCode {
-    /// Unspecified.
-    Other = 0,
-    /// The user interrupted the run.
-    Interrupted = 1,
-    /// A peer process died.
-    PeerDied = 2,
-    /// A wait ran past its deadline (hung peer).
-    Deadline = 3,
-    /// The coupling did not converge (policy `strict`).
-    NotConverged = 4,
-    /// The coupling diverged.
-    Diverged = 5,
-    /// A solver failed inside a window.
-    SolverFailure = 6,
-    /// The init stage failed (version, hash or size mismatch).
-    HandshakeFailed = 7,
-    /// A message failed validation.
-    InvalidMessage = 8,
-}
-
-impl AbortCode {
-    /// Decode a raw code (unknown values map to [`AbortCode::Other`]).
-    pub fn from_raw(v: u32) -> AbortCode {
-        use AbortCode::*;
-        match v {
-            1 => Interrupted,
-            2 => PeerDied,
-            3 => Deadline,
-            4 => NotConverged,
-            5 => Diverged,
-            6 => SolverFailure,
-            7 => HandshakeFailed,
-            8 => InvalidMessage,
-            _ => Other,
-        }
-    }
-}
-
-/// Wire mirror of [`coupling::ContactLoad`] (foreign types cannot derive `ZeroCopySend` here).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-pub struct WireContactLoad {
-    /// Wheel id.
-    pub wheel: u32,
-    /// Patch: 0 tread, 1 flange.
-    pub patch: u32,
-    /// Rail index: 0 left, 1 right.
-    pub rail: u32,
-    /// Padding, 0.
-    pub _pad: u32,
-    /// Centreline arc length [m].
-    pub s: f64,
-    /// Position in the rail cross-section `[lateral, vertical]` [m].
-    pub offset: [f64; 2],
-    /// Force on the rail, global [N].
-    pub force: [f64; 3],
-    /// Moment on the rail, global [N·m].
-    pub moment: [f64; 3],
-}
-
-impl From<&ContactLoad> for WireContactLoad {
-    fn from(c: &ContactLoad) -> Self {
-        WireContactLoad {
-            wheel: c.wheel,
-            patch: c.patch,
-            rail: c.point.rail,
-            _pad: 0,
-            s: c.point.s,
-            offset: c.point.offset,
-            force: c.force,
-            moment: c.moment,
-        }
-    }
-}
-
-impl From<&WireContactLoad> for ContactLoad {
-    fn from(w: &WireContactLoad) -> Self {
-        ContactLoad {
-            wheel: w.wheel,
-            patch: w.patch,
-            point: RailPoint {
-                rail: w.rail,
-                _pad: 0,
-                s: w.s,
-                offset: w.offset,
-            },
-            force: w.force,
-            moment: w.moment,
-        }
-    }
-}
-
-/// Wire mirror of [`coupling::RailKinematics`].
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-pub struct WireRailKinematics {
-    /// Displacement, global [m].
-    pub displacement: [f64; 3],
-    /// Small rotation, global [rad].
-    pub rotation: [f64; 3],
-    /// Velocity, global [m/s].
-    pub velocity: [f64; 3],
-}
-
-impl From<&RailKinematics> for WireRailKinematics {
-    fn from(k: &RailKinematics) -> Self {
-        WireRailKinematics {
-            displacement: k.displacement,
-            rotation: k.rotation,
-            velocity: k.velocity,
-        }
-    }
-}
-
-impl From<&WireRailKinematics> for RailKinematics {
-    fn from(w: &WireRailKinematics) -> Self {
-        RailKinematics {
-            displacement: w.displacement,
-            rotation: w.rotation,
-            velocity: w.velocity,
-        }
-    }
-}
-
 /// The fixed header of every message.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
@@ -283,46 +125,6 @@ pub struct Header {
     pub compute_ns: u64,
 }
 
-/// Stage-1 (init) data: what each participant announces.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-pub struct InitInfo {
-    /// SHA-256 of the participant's own model (track mesh config, vehicle config, recording).
-    pub model_hash: [u8; 32],
-    /// SHA-256 of the rail geometry the participant uses; both solvers must agree.
-    pub track_hash: [u8; 32],
-    /// Coupling window length = FE time step Δt_FE [s].
-    pub time_step: f64,
-    /// Number of windows of the run.
-    pub windows: u64,
-    /// Number of wheels (vehicle side; 0 from the track side).
-    pub wheels: u32,
-    /// Maximum number of contact points the participant will send or accept.
-    pub max_points: u32,
-    /// Number of non-zero contact loads at t0 (must be 0: thesis Annex B).
-    pub initial_contacts: u32,
-    /// Padding, 0.
-    pub _pad: u32,
-    /// Initial centreline arc length of each wheel [m] (first `wheels` entries used).
-    pub initial_position: [f64; MAX_WHEELS],
-}
-
-impl Default for InitInfo {
-    fn default() -> Self {
-        InitInfo {
-            model_hash: [0; 32],
-            track_hash: [0; 32],
-            time_step: 0.0,
-            windows: 0,
-            wheels: 0,
-            max_points: 0,
-            initial_contacts: 0,
-            _pad: 0,
-            initial_position: [0.0; MAX_WHEELS],
-        }
-    }
-}
-
 /// One protocol message (both directions).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
@@ -334,9 +136,9 @@ pub struct Message {
     /// Free UTF-8 text, zero-padded (abort reasons).
     pub text: [u8; TEXT_CAPACITY],
     /// Contact loads (Step, Advance: the points; Loads: the loads).
-    pub loads: [WireContactLoad; MAX_CONTACT_POINTS],
+    pub loads: [ContactLoad; MAX_CONTACT_POINTS],
     /// Rail kinematics (Kinematics, Advance).
-    pub kinematics: [WireRailKinematics; MAX_CONTACT_POINTS],
+    pub kinematics: [RailKinematics; MAX_CONTACT_POINTS],
 }
 
 impl Default for Message {
@@ -345,8 +147,8 @@ impl Default for Message {
             header: Header::default(),
             init: InitInfo::default(),
             text: [0; TEXT_CAPACITY],
-            loads: [WireContactLoad::default(); MAX_CONTACT_POINTS],
-            kinematics: [WireRailKinematics::default(); MAX_CONTACT_POINTS],
+            loads: [ContactLoad::default(); MAX_CONTACT_POINTS],
+            kinematics: [RailKinematics::default(); MAX_CONTACT_POINTS],
         }
     }
 }
@@ -403,9 +205,7 @@ impl Message {
                 capacity: MAX_CONTACT_POINTS,
             });
         }
-        for (w, l) in self.loads.iter_mut().zip(loads) {
-            *w = l.into();
-        }
+        self.loads[..loads.len()].copy_from_slice(loads);
         self.header.count = loads.len() as u32;
         Ok(())
     }
@@ -425,9 +225,7 @@ impl Message {
                 capacity: MAX_CONTACT_POINTS,
             });
         }
-        for (w, k) in self.kinematics.iter_mut().zip(kin) {
-            *w = k.into();
-        }
+        self.kinematics[..kin.len()].copy_from_slice(kin);
         self.header.count = kin.len() as u32;
         Ok(())
     }
@@ -436,14 +234,14 @@ impl Message {
     pub fn loads_into(&self, out: &mut Vec<ContactLoad>) {
         out.clear();
         let n = self.count().min(MAX_CONTACT_POINTS);
-        out.extend(self.loads[..n].iter().map(ContactLoad::from));
+        out.extend_from_slice(&self.loads[..n]);
     }
 
     /// Copy the used kinematics out (after [`Message::check`]).
     pub fn kinematics_into(&self, out: &mut Vec<RailKinematics>) {
         out.clear();
         let n = self.count().min(MAX_CONTACT_POINTS);
-        out.extend(self.kinematics[..n].iter().map(RailKinematics::from));
+        out.extend_from_slice(&self.kinematics[..n]);
     }
 
     /// Set the free text (truncated at a char boundary to [`TEXT_CAPACITY`]).
@@ -466,9 +264,47 @@ impl Message {
         String::from_utf8_lossy(&self.text[..end]).into_owned()
     }
 
+    /// Put the headline values of a side into a `Finished` message (kinematics item 0:
+    /// `displacement` = the values, `rotation` = 1 where a value is present, else 0).
+    pub fn set_headlines(&mut self, h: &Headlines) {
+        let v = [
+            h.rail_max_abs_displacement_z,
+            h.rail_max_abs_dynamic_displacement_z,
+            h.wheel_max_vertical_load,
+        ];
+        self.kinematics[0] = RailKinematics {
+            displacement: v.map(|x| x.unwrap_or(0.0)),
+            rotation: v.map(|x| if x.is_some() { 1.0 } else { 0.0 }),
+            velocity: [0.0; 3],
+        };
+        self.header.count = 1;
+    }
+
+    /// The headline values of a `Finished` message written by [`Message::set_headlines`]
+    /// (none from a message without them).
+    pub fn headlines(&self) -> Headlines {
+        self.headlines_at(0)
+    }
+
+    fn headlines_at(&self, i: usize) -> Headlines {
+        if self.count() <= i {
+            return Headlines::default();
+        }
+        let k = &self.kinematics[i];
+        let get = |j: usize| (k.rotation[j] == 1.0).then_some(k.displacement[j]);
+        Headlines {
+            rail_max_abs_displacement_z: get(0),
+            rail_max_abs_dynamic_displacement_z: get(1),
+            wheel_max_vertical_load: get(2),
+        }
+    }
+
     /// Put the totals of a run into a `Finished` message (in the kinematics array: three
-    /// items of three numbers, counts as exact `f64` integers).
-    pub fn set_report(&mut self, r: &crate::driver::DriverReport) {
+    /// items of three numbers, counts as exact `f64` integers, then the headline values as
+    /// item 3, see [`Message::set_headlines`]).
+    pub fn set_report(&mut self, r: &DriverReport) {
+        self.set_headlines(&r.headlines);
+        self.kinematics[3] = self.kinematics[0];
         let v = [
             [
                 r.windows as f64,
@@ -479,19 +315,19 @@ impl Message {
             [r.wait, r.exchange, r.wall],
         ];
         for (w, x) in self.kinematics.iter_mut().zip(v) {
-            *w = WireRailKinematics {
+            *w = RailKinematics {
                 displacement: x,
-                ..WireRailKinematics::default()
+                ..RailKinematics::default()
             };
         }
-        self.header.count = 3;
+        self.header.count = 4;
     }
 
     /// The totals of a run from a `Finished` message written by [`Message::set_report`].
-    pub fn report(&self) -> crate::driver::DriverReport {
+    pub fn report(&self) -> DriverReport {
         let k = |i: usize| self.kinematics[i].displacement;
         let (a, b, c) = (k(0), k(1), k(2));
-        crate::driver::DriverReport {
+        DriverReport {
             windows: a[0] as u64,
             iterations: a[1] as u64,
             max_iterations: a[2] as u32,
@@ -501,6 +337,7 @@ impl Message {
             wait: c[0],
             exchange: c[1],
             wall: c[2],
+            headlines: self.headlines_at(3),
         }
     }
 
@@ -564,10 +401,10 @@ impl Message {
         );
         if uses_loads {
             for (i, l) in self.loads[..n].iter().enumerate() {
-                if !l.s.is_finite() {
+                if !l.point.s.is_finite() {
                     return Err(nonfinite(i, "s"));
                 }
-                if !all_finite(&l.offset) {
+                if !all_finite(&l.point.offset) {
                     return Err(nonfinite(i, "offset"));
                 }
                 if !all_finite(&l.force) {
@@ -576,13 +413,13 @@ impl Message {
                 if !all_finite(&l.moment) {
                     return Err(nonfinite(i, "moment"));
                 }
-                if l.rail > 1 {
+                if l.point.rail > 1 {
                     return Err(ProtocolError::OutOfRange {
                         from: from.into(),
                         kind,
                         index: i,
                         field: "rail",
-                        value: l.rail.to_string(),
+                        value: l.point.rail.to_string(),
                         expected: "0 (left) or 1 (right)",
                     });
                 }
@@ -652,31 +489,18 @@ impl Message {
     }
 }
 
-/// Hex form of a 32-byte hash.
-pub fn hex(h: &[u8; 32]) -> String {
-    h.iter().map(|b| format!("{b:02x}")).collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use coupling::RailPoint;
 
     #[test]
     fn sizes_are_as_documented() {
-        assert_eq!(std::mem::size_of::<WireContactLoad>(), 88);
-        assert_eq!(std::mem::size_of::<WireRailKinematics>(), 72);
+        assert_eq!(std::mem::size_of::<ContactLoad>(), 88);
+        assert_eq!(std::mem::size_of::<RailKinematics>(), 72);
         assert_eq!(std::mem::size_of::<Header>(), 56);
         assert_eq!(std::mem::size_of::<InitInfo>(), 608);
         assert_eq!(std::mem::size_of::<Message>(), 21_272);
-        // The wire mirrors have the same size as the shared coupling types.
-        assert_eq!(
-            std::mem::size_of::<WireContactLoad>(),
-            std::mem::size_of::<ContactLoad>()
-        );
-        assert_eq!(
-            std::mem::size_of::<WireRailKinematics>(),
-            std::mem::size_of::<RailKinematics>()
-        );
     }
 
     fn load(i: u32) -> ContactLoad {

@@ -133,7 +133,7 @@ impl Transport for ChannelTransport {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::msg::Role;
+    use coupling::Role;
 
     #[test]
     fn channel_pair_delivers_in_order_and_times_out() {

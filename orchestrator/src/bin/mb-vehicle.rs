@@ -2,12 +2,11 @@
 //! `railsim run` for cases with `[vehicle] solver = "mb-vehicle"`; built next to `railsim`
 //! so that the launcher finds it.
 
-use mb_vehicle::cosim::MbVehicleSide;
-use shm_protocol::participant::{participant_main, Side};
+use orchestrator::{participant_main, Side};
 
 fn main() {
     let code = participant_main("mb-vehicle", |args, case| {
-        let v = MbVehicleSide::from_case(case, Some(&args.out)).map_err(|e| e.to_string())?;
+        let v = case.mb_vehicle_side(Some(&args.out))?;
         Ok(Side::Vehicle(Box::new(v)))
     });
     std::process::exit(code);

@@ -8,14 +8,15 @@
 //! window is one explicit coupling pass: Advance → vehicle → Loads (one request–reply round
 //! trip over the transport), the track solve, and the one-way Converged message. The dummies
 //! have 4 wheels and compute for about a microsecond; that compute is included. The iceoryx2
-//! endpoints use the default adaptive spin-then-block wait (`shm_protocol::ipc`).
+//! endpoints use the default adaptive spin-then-block wait (`shm_protocol::IpcTransport`).
 
 use super::{input_err, run_err, CmdResult};
-use shm_protocol::driver::CouplingMode;
-use shm_protocol::dummy::{DummyTrack, DummyTrackParams, DummyVehicle, DummyVehicleParams};
-use shm_protocol::ipc::{End, IpcOptions, IpcTransport};
-use shm_protocol::sides::{serve_vehicle, Deadlines, ServeOptions};
-use shm_protocol::{channel_pair, run_coupled, CouplingConfig, DriverOutputs, RemoteVehicle};
+use coupling::{run_coupled, CouplingConfig, CouplingMode, DriverOutputs};
+use orchestrator::{DummyTrack, DummyTrackParams, DummyVehicle, DummyVehicleParams};
+use shm_protocol::{
+    channel_pair, serve_vehicle, Deadlines, End, IpcOptions, IpcTransport, RemoteVehicle,
+    ServeOptions,
+};
 use std::time::{Duration, Instant};
 
 /// Arguments of `railsim bench`.
@@ -31,8 +32,8 @@ pub struct Args {
 /// Window latencies [µs] of one coupled run.
 fn timed(
     cfg: &CouplingConfig,
-    t: &mut dyn shm_protocol::TrackSide,
-    v: &mut dyn shm_protocol::VehicleSide,
+    t: &mut dyn coupling::TrackSide,
+    v: &mut dyn coupling::VehicleSide,
 ) -> Result<Vec<f64>, shm_protocol::ProtocolError> {
     let mut lat = Vec::with_capacity(cfg.windows as usize);
     let mut last = Instant::now();
@@ -40,7 +41,8 @@ fn timed(
         let now = Instant::now();
         lat.push((now - last).as_secs_f64() * 1e6);
         last = now;
-    })?;
+    })
+    .map_err(shm_protocol::ProtocolError::from)?;
     // The first window includes the handshake; drop a warm-up of 1 %.
     let skip = (lat.len() / 100).max(1);
     Ok(lat.split_off(skip.min(lat.len())))
@@ -152,7 +154,7 @@ fn iceoryx2(windows: u64) -> anyhow::Result<(Vec<f64>, std::path::PathBuf)> {
     let lat = timed(&cfg, &mut t, &mut rv)?;
     drop(rv);
     drop(guard);
-    shm_protocol::ipc::cleanup_dead_nodes();
+    shm_protocol::cleanup_dead_nodes();
     Ok((lat, dir))
 }
 

@@ -4,7 +4,7 @@
 //! its end of the status channel `control` of a fresh run id and starts the solver binaries
 //! found next to its own executable (or in `RAILSIM_BIN_DIR`): the vehicle (or force
 //! replayer), then the track, which **hosts the coupling driver**
-//! ([`shm_protocol::participant::host_driver`]: the local FE side and a remote vehicle over
+//! ([`orchestrator::host_driver`]: the local FE side and a remote vehicle over
 //! the iceoryx2 channel `vehicle`) and writes `coupling.csv` and `recording.rsrec`. The
 //! orchestrator supervises: it shows the host's `Progress` messages, checks every ≤50 ms
 //! (blocked on the status channel, never spinning) whether a child has exited (naming it and
@@ -20,16 +20,18 @@
 //! are bit-identical to the two-process run's.
 
 use super::super::{input_err, out_dir, read_case_header, run_err, CmdResult, Failure};
+use coupling::{
+    run_coupled, AbortCode, CouplingConfig, DriverOutputs, DriverReport, Role, TrackSide,
+    VehicleSide, WindowStats,
+};
+use orchestrator::{
+    DummyTrack, DummyVehicle, LoadedCase, Replayer, Supervision, TrackSpec, VehicleSpec,
+    CONTROL_CHANNEL,
+};
 use run_output::{RunDir, RunEnd};
-use shm_protocol::case::{LoadedCase, TrackSpec, VehicleSpec};
-use shm_protocol::dummy::{DummyTrack, DummyVehicle, Replayer};
-use shm_protocol::ipc::{cleanup_dead_nodes, End, IpcOptions, IpcTransport};
-use shm_protocol::msg::AbortCode;
-use shm_protocol::participant::CONTROL_CHANNEL;
 use shm_protocol::Transport as _;
 use shm_protocol::{
-    run_coupled, CouplingConfig, DriverOutputs, DriverReport, Message, MessageKind, ProtocolError,
-    Role, TrackSide, VehicleSide, WindowStats,
+    cleanup_dead_nodes, End, IpcOptions, IpcTransport, Message, MessageKind, ProtocolError,
 };
 use std::cell::RefCell;
 use std::collections::BTreeMap;
@@ -71,7 +73,7 @@ pub fn load(path: &Path, kind: Kind) -> Result<LoadedCase, Failure> {
     }
     if kind == Kind::Replay {
         let rec = lc.recording().unwrap_or_default();
-        shm_protocol::record::Recording::read(&rec).map_err(|e| {
+        coupling::Recording::read(&rec).map_err(|e| {
             input_err(anyhow::anyhow!(
                 "{}: field `replay.recording`: {e}",
                 path.display()
@@ -305,9 +307,7 @@ fn local_sides(
             cfg.windows,
             Some(out),
         )),
-        TrackSpec::FeTrack(_) => {
-            Box::new(fe_track::cosim::FeTrackSide::from_case(lc, Some(out)).map_err(input_err)?)
-        }
+        TrackSpec::FeTrack(_) => Box::new(lc.fe_track_side(Some(out)).map_err(input_err)?),
     };
     let vehicle: Box<dyn VehicleSide> = match (kind, &lc.case.vehicle) {
         (Kind::Replay, _) => {
@@ -321,7 +321,7 @@ fn local_sides(
             Some(out),
         )),
         (_, Some(VehicleSpec::MbVehicle(_))) => {
-            Box::new(mb_vehicle::cosim::MbVehicleSide::from_case(lc, Some(out)).map_err(input_err)?)
+            Box::new(lc.mb_vehicle_side(Some(out)).map_err(input_err)?)
         }
         (_, None) => {
             return Err(input_err(anyhow::anyhow!(
@@ -399,13 +399,15 @@ pub fn execute_timed(
         run_coupled(&cfg, t.as_mut(), v.as_mut(), &outputs, &mut |s| {
             progress.update(s)
         })
+        .map_err(ProtocolError::from)
     } else {
         two_process(&lc, &cfg, kind, &mut rd, &mut progress)
     };
     let (mut t_done, mut w_done) = (progress.time, progress.done);
     if result.is_err() {
-        // The outputs of a failed run end at its last complete window (a process killed
-        // between two files' writes may leave one file a window ahead: trim it).
+        // The outputs of a failed run end at its last complete window: the coupling log's
+        // last whole row (the solvers write a window's rows after the driver logged it, so
+        // their files end at or before that window).
         w_done = reconcile_outputs(&dir);
         t_done = w_done as f64 * cfg.time_step;
     }
@@ -422,9 +424,9 @@ pub fn execute_timed(
     match result {
         Ok(rep) => {
             let mut summary = summary(&cfg, &rep);
-            let heads = headlines(&dir);
+            let heads = rep.headlines.entries();
             for (k, v) in &heads {
-                summary.insert(k.clone(), serde_json::json!(v));
+                summary.insert(k.to_string(), serde_json::json!(v));
             }
             rd.write_summary(&summary).map_err(run_err)?;
             rd.finish(RunEnd::Completed).map_err(run_err)?;
@@ -467,8 +469,8 @@ pub fn execute_timed(
 }
 
 /// After a failed run: the number of complete windows in `coupling.csv` (rows ending in a
-/// newline); the recording is cut to that many frames, and rows of later windows are removed
-/// from `track.csv` / `vehicle.csv` (and a partial last row, if any). Returns the count.
+/// newline); a partial last row of the log is removed and the recording (the driver's files)
+/// is cut to that many frames. The solvers' files are left as they are. Returns the count.
 fn reconcile_outputs(dir: &Path) -> u64 {
     let log = dir.join("coupling.csv");
     let Ok(text) = std::fs::read_to_string(&log) else {
@@ -481,86 +483,9 @@ fn reconcile_outputs(dir: &Path) -> u64 {
     let windows = complete.lines().count().saturating_sub(1) as u64;
     let rec = dir.join("recording.rsrec");
     if rec.is_file() {
-        let _ = shm_protocol::record::truncate_frames(&rec, windows);
-    }
-    for f in ["track.csv", "vehicle.csv"] {
-        let p = dir.join(f);
-        let Ok(t) = std::fs::read_to_string(&p) else {
-            continue;
-        };
-        let mut out = String::with_capacity(t.len());
-        let mut changed = false;
-        for (i, l) in t.split_inclusive('\n').enumerate() {
-            let keep = l.ends_with('\n')
-                && (i == 0
-                    || l.split(',')
-                        .next()
-                        .and_then(|w| w.parse::<u64>().ok())
-                        .is_some_and(|w| w < windows));
-            if keep {
-                out.push_str(l);
-            } else {
-                changed = true;
-            }
-        }
-        if changed {
-            let _ = std::fs::write(&p, out);
-        }
+        let _ = coupling::truncate_frames(&rec, windows);
     }
     windows
-}
-
-/// Column `name` of a CSV file as numbers (empty when the file or column is missing).
-fn csv_column(path: &Path, name: &str) -> Vec<Vec<f64>> {
-    let Ok(text) = std::fs::read_to_string(path) else {
-        return Vec::new();
-    };
-    let mut it = text.lines();
-    let Some(h) = it.next() else {
-        return Vec::new();
-    };
-    let cols: Vec<&str> = h.split(',').collect();
-    let want: Vec<Option<usize>> = ["window", "wheel", name]
-        .iter()
-        .map(|c| cols.iter().position(|x| x == c))
-        .collect();
-    let (Some(w), Some(wh), Some(c)) = (want[0], want[1], want[2]) else {
-        return Vec::new();
-    };
-    it.filter_map(|l| {
-        let f: Vec<&str> = l.split(',').collect();
-        Some(vec![
-            f.get(w)?.parse().ok()?,
-            f.get(wh)?.parse().ok()?,
-            f.get(c)?.parse().ok()?,
-        ])
-    })
-    .collect()
-}
-
-/// Headline numbers of a run with the real solvers (from `track.csv` and `vehicle.csv`):
-/// the largest |rail displacement z| at a contact point (absolute, and measured from the
-/// initial equilibrium), and the largest vertical wheel load (sum over a wheel's patches).
-fn headlines(dir: &Path) -> BTreeMap<String, f64> {
-    let mut h = BTreeMap::new();
-    let abs = csv_column(&dir.join("track.csv"), "absolute_displacement_z_m");
-    if !abs.is_empty() {
-        let m = abs.iter().map(|r| r[2].abs()).fold(0.0, f64::max);
-        h.insert("rail.max_abs_displacement_m.z".into(), m);
-        let d = csv_column(&dir.join("track.csv"), "displacement_z_m");
-        let m = d.iter().map(|r| r[2].abs()).fold(0.0, f64::max);
-        h.insert("rail.max_abs_dynamic_displacement_m.z".into(), m);
-    }
-    let f = csv_column(&dir.join("vehicle.csv"), "force_z_N");
-    if !f.is_empty() {
-        let mut per: BTreeMap<(u64, u64), f64> = BTreeMap::new();
-        for r in &f {
-            *per.entry((r[0] as u64, r[1] as u64)).or_default() -= r[2];
-        }
-        let m = per.values().copied().fold(0.0, f64::max);
-        h.insert("wheel.max_vertical_load_N".into(), m);
-    }
-    h
 }
 
 /// The coupling overhead of a run (see the `railsim run` module doc): with `W` the wall time
@@ -747,7 +672,7 @@ fn two_process(
 fn supervise(
     ctl: &mut IpcTransport,
     cfg: &CouplingConfig,
-    sup: &shm_protocol::case::Supervision,
+    sup: &Supervision,
     host: &str,
     children: &Rc<RefCell<Children>>,
     progress: &mut Progress<'_>,

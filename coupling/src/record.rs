@@ -11,9 +11,9 @@
 //! are unmaintained (RUSTSEC-2025-0141) and 3.0.0 is an empty release. postcard is maintained
 //! and serde-based.
 
-use crate::error::ProtocolError;
-use crate::msg::PROTOCOL_VERSION;
-use coupling::ContactLoad;
+use crate::contract::ContactLoad;
+use crate::contract::PROTOCOL_VERSION;
+use crate::error::CouplingError;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -69,8 +69,8 @@ pub struct RecordingWriter {
     buf: Vec<u8>,
 }
 
-fn io(path: &Path) -> impl Fn(std::io::Error) -> ProtocolError + '_ {
-    move |source| ProtocolError::Io {
+fn io(path: &Path) -> impl Fn(std::io::Error) -> CouplingError + '_ {
+    move |source| CouplingError::Io {
         path: path.to_path_buf(),
         source,
     }
@@ -86,7 +86,7 @@ impl RecordingWriter {
         time_step: f64,
         windows: u64,
         initial_loads: &[ContactLoad],
-    ) -> Result<Self, ProtocolError> {
+    ) -> Result<Self, CouplingError> {
         let mut file = std::fs::File::create(path).map_err(io(path))?;
         let h = RecordingHeader {
             format: RECORDING_FORMAT,
@@ -98,7 +98,7 @@ impl RecordingWriter {
             windows,
             initial_loads: initial_loads.to_vec(),
         };
-        let hb = postcard::to_stdvec(&h).map_err(|e| ProtocolError::Recording {
+        let hb = postcard::to_stdvec(&h).map_err(|e| CouplingError::Recording {
             path: path.into(),
             detail: format!("cannot encode header: {e}"),
         })?;
@@ -119,10 +119,10 @@ impl RecordingWriter {
         &mut self,
         window: u64,
         loads: &[ContactLoad],
-    ) -> Result<(), ProtocolError> {
+    ) -> Result<(), CouplingError> {
         let (len_part, body) = self.buf.split_at_mut(4);
         let used = postcard::to_slice(&FrameRef { window, loads }, body)
-            .map_err(|e| ProtocolError::Recording {
+            .map_err(|e| CouplingError::Recording {
                 path: self.path.clone(),
                 detail: format!("cannot encode window {window}: {e}"),
             })?
@@ -134,7 +134,7 @@ impl RecordingWriter {
     }
 
     /// Flush and close.
-    pub fn finish(mut self) -> Result<(), ProtocolError> {
+    pub fn finish(mut self) -> Result<(), CouplingError> {
         self.file.flush().map_err(io(&self.path))?;
         self.file.sync_data().map_err(io(&self.path))
     }
@@ -154,9 +154,9 @@ pub struct Recording {
 impl Recording {
     /// Read a recording. Frames must be consecutive windows from 0. A truncated last frame is
     /// dropped and flagged (`truncated`); any other defect is an error naming the byte offset.
-    pub fn read(path: &Path) -> Result<Recording, ProtocolError> {
+    pub fn read(path: &Path) -> Result<Recording, CouplingError> {
         let bytes = std::fs::read(path).map_err(io(path))?;
-        let bad = |detail: String| ProtocolError::Recording {
+        let bad = |detail: String| CouplingError::Recording {
             path: path.into(),
             detail,
         };
@@ -224,7 +224,7 @@ impl Recording {
 /// Cut a recording after its first `frames` frames (a stopped run's outputs are reconciled to
 /// its last complete window). A truncated last frame is removed too. Returns the number of
 /// frames kept.
-pub fn truncate_frames(path: &Path, frames: u64) -> Result<u64, ProtocolError> {
+pub fn truncate_frames(path: &Path, frames: u64) -> Result<u64, CouplingError> {
     let bytes = std::fs::read(path).map_err(io(path))?;
     let r = Recording::read(path)?;
     if (r.frames.len() as u64) <= frames && !r.truncated {
@@ -246,7 +246,7 @@ pub fn truncate_frames(path: &Path, frames: u64) -> Result<u64, ProtocolError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use coupling::RailPoint;
+    use crate::contract::RailPoint;
 
     #[test]
     fn write_read_round_trip_and_truncation() {

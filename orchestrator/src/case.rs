@@ -25,9 +25,10 @@
 //! recording = "../../out/cosim-dummy/recording.rsrec"   # relative to the case file
 //! ```
 
-use crate::driver::{CouplingConfig, CouplingMode};
 use crate::dummy::{DummyTrackParams, DummyVehicleParams};
-use crate::error::ProtocolError;
+use coupling::{CouplingConfig, CouplingError, CouplingMode};
+use fe_track::cosim::FeTrackSide;
+use mb_vehicle::cosim::{MbVehicleSetup, MbVehicleSide};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -188,12 +189,12 @@ pub struct LoadedCase {
 
 impl LoadedCase {
     /// Read and validate a case file.
-    pub fn load(path: &Path) -> Result<LoadedCase, ProtocolError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ProtocolError::Io {
+    pub fn load(path: &Path) -> Result<LoadedCase, CouplingError> {
+        let text = std::fs::read_to_string(path).map_err(|source| CouplingError::Io {
             path: path.into(),
             source,
         })?;
-        let case: CosimCase = toml::from_str(&text).map_err(|e| ProtocolError::Config {
+        let case: CosimCase = toml::from_str(&text).map_err(|e| CouplingError::Config {
             file: path.display().to_string(),
             field: e
                 .span()
@@ -220,10 +221,10 @@ impl LoadedCase {
     }
 
     /// Check everything that can be checked without running.
-    pub fn validate(&self) -> Result<(), ProtocolError> {
+    pub fn validate(&self) -> Result<(), CouplingError> {
         let file = self.path.display().to_string();
         let c = &self.case;
-        let err = |field: &str, expected: &str| ProtocolError::Config {
+        let err = |field: &str, expected: &str| CouplingError::Config {
             file: file.clone(),
             field: field.into(),
             expected: expected.into(),
@@ -320,22 +321,77 @@ impl LoadedCase {
 
     /// The coupling settings of the run: `[coupling]`, or for a replay without it, explicit
     /// mode over the recording's Δt and windows.
-    pub fn run_coupling(&self) -> Result<CouplingConfig, ProtocolError> {
+    pub fn run_coupling(&self) -> Result<CouplingConfig, CouplingError> {
         if let Some(c) = &self.case.coupling {
             return Ok(c.clone());
         }
-        let p = self.recording().ok_or_else(|| ProtocolError::Config {
+        let p = self.recording().ok_or_else(|| CouplingError::Config {
             file: self.path.display().to_string(),
             field: "coupling".into(),
             expected: "a [coupling] table".into(),
         })?;
-        let r = crate::record::Recording::read(&p)?;
+        let r = coupling::Recording::read(&p)?;
         let mut c = self.coupling_or(r.header.time_step, r.frames.len() as u64);
         if !r.header.initial_loads.is_empty() {
             // The recorded run started in static equilibrium under these loads.
-            c.start = crate::driver::StartMode::StaticEquilibrium;
+            c.start = coupling::StartMode::StaticEquilibrium;
         }
         Ok(c)
+    }
+
+    /// The FE track side of this case (`[track] solver = "fe-track"`), with the case's Δt,
+    /// windows and start mode; `track.csv` goes into `out_dir` when given.
+    pub fn fe_track_side(&self, out_dir: Option<&Path>) -> Result<FeTrackSide, CouplingError> {
+        let TrackSpec::FeTrack(f) = &self.case.track else {
+            return Err(CouplingError::Config {
+                file: self.path.display().to_string(),
+                field: "track.solver".into(),
+                expected: "`fe-track`".into(),
+            });
+        };
+        let c = self.run_coupling()?;
+        FeTrackSide::new(
+            &self.resolve(&f.config),
+            c.time_step,
+            c.windows,
+            c.start,
+            out_dir,
+        )
+    }
+
+    /// The MB vehicle side of this case (`[vehicle] solver = "mb-vehicle"`); the rail geometry
+    /// is the case's `[track] config`; `vehicle.csv` goes into `out_dir` when given.
+    pub fn mb_vehicle_side(&self, out_dir: Option<&Path>) -> Result<MbVehicleSide, CouplingError> {
+        let err = |field: &str, expected: &str| CouplingError::Config {
+            file: self.path.display().to_string(),
+            field: field.into(),
+            expected: expected.into(),
+        };
+        let Some(VehicleSpec::MbVehicle(m)) = &self.case.vehicle else {
+            return Err(err("vehicle.solver", "`mb-vehicle`"));
+        };
+        let TrackSpec::FeTrack(f) = &self.case.track else {
+            return Err(err(
+                "track.solver",
+                "`fe-track` (the vehicle takes its rail geometry from the track config)",
+            ));
+        };
+        let c = self.run_coupling()?;
+        let vehicle_config = self.resolve(&m.config);
+        let track_config = self.resolve(&f.config);
+        MbVehicleSide::new(
+            &MbVehicleSetup {
+                vehicle_config: &vehicle_config,
+                contact: &m.contact,
+                profile_dir: &self.dir,
+                track_config: &track_config,
+                speed: m.speed,
+                start_leading: m.start,
+                dt: c.time_step,
+                windows: c.windows,
+            },
+            out_dir,
+        )
     }
 
     /// The replay recording path, resolved.
@@ -351,7 +407,7 @@ impl LoadedCase {
 mod tests {
     use super::*;
 
-    fn load(text: &str) -> Result<LoadedCase, ProtocolError> {
+    fn load(text: &str) -> Result<LoadedCase, CouplingError> {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("c.toml");
         std::fs::write(&p, text).unwrap();

@@ -9,7 +9,7 @@
 //! formatting). Two solvers agree on the hash exactly when they would export the same Table
 //! A.1 database. Irregularities are not part of the export (the FE track config has none).
 
-use crate::error::ProtocolError;
+use crate::error::CouplingError;
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
@@ -25,8 +25,8 @@ enum GeometrySpec {
     Table { path: String },
 }
 
-fn cfg(file: &Path, field: &str, expected: String) -> ProtocolError {
-    ProtocolError::Config {
+fn cfg(file: &Path, field: &str, expected: String) -> CouplingError {
+    CouplingError::Config {
         file: file.display().to_string(),
         field: field.into(),
         expected,
@@ -34,8 +34,8 @@ fn cfg(file: &Path, field: &str, expected: String) -> ProtocolError {
 }
 
 /// Build the rail geometry named by the `[track.geometry]` table of the track config `path`.
-pub fn track_geometry_from_config(path: &Path) -> Result<TrackGeometry, ProtocolError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ProtocolError::Io {
+pub fn track_geometry_from_config(path: &Path) -> Result<TrackGeometry, CouplingError> {
+    let text = std::fs::read_to_string(path).map_err(|source| CouplingError::Io {
         path: path.into(),
         source,
     })?;
@@ -70,7 +70,7 @@ pub fn track_geometry_from_config(path: &Path) -> Result<TrackGeometry, Protocol
 }
 
 /// SHA-256 of the Table A.1 export of `g` (written to a temporary file and read back).
-pub fn rail_geometry_hash(g: &TrackGeometry) -> Result<[u8; 32], ProtocolError> {
+pub fn rail_geometry_hash(g: &TrackGeometry) -> Result<[u8; 32], CouplingError> {
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_nanos())
@@ -79,12 +79,12 @@ pub fn rail_geometry_hash(g: &TrackGeometry) -> Result<[u8; 32], ProtocolError> 
         "railsim-geometry-{}-{nanos}.csv",
         std::process::id()
     ));
-    g.write_table(&tmp).map_err(|e| ProtocolError::Config {
+    g.write_table(&tmp).map_err(|e| CouplingError::Config {
         file: tmp.display().to_string(),
         field: "rail geometry export".into(),
         expected: e.to_string(),
     })?;
-    let bytes = std::fs::read(&tmp).map_err(|source| ProtocolError::Io {
+    let bytes = std::fs::read(&tmp).map_err(|source| CouplingError::Io {
         path: tmp.clone(),
         source,
     });

@@ -21,14 +21,11 @@
 //! deadline.
 
 use crate::case::LoadedCase;
-use crate::driver::{run_coupled, DriverOutputs, DriverReport};
-use crate::error::ProtocolError;
-use crate::ipc::{End, IpcOptions, IpcTransport};
-use crate::msg::{AbortCode, Message, MessageKind, Role};
-use crate::sides::{
-    serve_track, serve_vehicle, Deadlines, RemoteVehicle, ServeOptions, TrackSide, VehicleSide,
+use coupling::{run_coupled, AbortCode, DriverOutputs, DriverReport, Role, TrackSide, VehicleSide};
+use shm_protocol::{
+    serve_track, serve_vehicle, Deadlines, End, IpcOptions, IpcTransport, Message, MessageKind,
+    ProtocolError, RemoteVehicle, ServeOptions, Transport,
 };
-use crate::transport::Transport;
 use std::cell::RefCell;
 use std::path::PathBuf;
 use std::rc::Rc;
@@ -55,16 +52,48 @@ pub const USAGE: &str = "usage: <participant> --case CASE.toml --run-id ID --out
 [--peer-name NAME] [--protocol-version N] [--forge-count-at-window N]\n\
 Started by `railsim run` / `railsim replay`; not meant to be run by hand.";
 
+/// Why the arguments of a participant process are not usable (each message ends with the
+/// usage text).
+#[derive(Debug, thiserror::Error)]
+pub enum ArgsError {
+    /// A flag without its value.
+    #[error("{flag} needs a value\n{USAGE}")]
+    MissingValue {
+        /// The flag.
+        flag: String,
+    },
+    /// A flag whose value must be an integer.
+    #[error("{flag}: `{value}` is not an integer")]
+    NotAnInteger {
+        /// The flag.
+        flag: &'static str,
+        /// The value given.
+        value: String,
+    },
+    /// An argument that is not a flag of a participant.
+    #[error("unknown argument `{arg}`\n{USAGE}")]
+    Unknown {
+        /// The argument.
+        arg: String,
+    },
+    /// `--case`, `--run-id` or `--out` is missing.
+    #[error("--case, --run-id and --out are required\n{USAGE}")]
+    Missing,
+    /// `--help` was asked for.
+    #[error("{USAGE}")]
+    Help,
+}
+
 impl ParticipantArgs {
     /// Parse `--case`, `--run-id`, `--out` and the test hooks from an argument list (without
     /// the program name).
-    pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<Self, String> {
+    pub fn parse<I: IntoIterator<Item = String>>(args: I) -> Result<Self, ArgsError> {
         let mut a = ParticipantArgs::default();
         let mut it = args.into_iter();
         while let Some(k) = it.next() {
             let mut val = || {
                 it.next()
-                    .ok_or_else(|| format!("{k} needs a value\n{USAGE}"))
+                    .ok_or_else(|| ArgsError::MissingValue { flag: k.clone() })
             };
             match k.as_str() {
                 "--case" => a.case = val()?.into(),
@@ -73,24 +102,30 @@ impl ParticipantArgs {
                 "--peer-name" => a.peer_name = Some(val()?),
                 "--protocol-version" => {
                     let v = val()?;
-                    a.serve.version_override = Some(
-                        v.parse()
-                            .map_err(|_| format!("--protocol-version: `{v}` is not an integer"))?,
-                    )
+                    a.serve.version_override =
+                        Some(v.parse().map_err(|_| ArgsError::NotAnInteger {
+                            flag: "--protocol-version",
+                            value: v.clone(),
+                        })?)
                 }
                 "--forge-count-at-window" => {
                     let v = val()?;
                     a.serve.forge_count_at =
-                        Some(v.parse().map_err(|_| {
-                            format!("--forge-count-at-window: `{v}` is not an integer")
+                        Some(v.parse().map_err(|_| ArgsError::NotAnInteger {
+                            flag: "--forge-count-at-window",
+                            value: v.clone(),
                         })?)
                 }
-                "-h" | "--help" => return Err(USAGE.into()),
-                other => return Err(format!("unknown argument `{other}`\n{USAGE}")),
+                "-h" | "--help" => return Err(ArgsError::Help),
+                other => {
+                    return Err(ArgsError::Unknown {
+                        arg: other.to_string(),
+                    })
+                }
             }
         }
         if a.case.as_os_str().is_empty() || a.run_id.is_empty() || a.out.as_os_str().is_empty() {
-            return Err(format!("--case, --run-id and --out are required\n{USAGE}"));
+            return Err(ArgsError::Missing);
         }
         Ok(a)
     }
@@ -103,18 +138,6 @@ pub enum Side {
     Track(Box<dyn TrackSide>),
     /// A vehicle or replayer.
     Vehicle(Box<dyn VehicleSide>),
-}
-
-impl std::fmt::Debug for dyn TrackSide {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "TrackSide({})", self.name())
-    }
-}
-
-impl std::fmt::Debug for dyn VehicleSide {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "VehicleSide({})", self.name())
-    }
 }
 
 /// Connect to the driver and serve `side` until the run ends (a track side hosts the driver
@@ -241,6 +264,7 @@ pub fn host_driver(
             let _ = control.borrow_mut().send(&msg);
         }
     });
+    let r = r.map_err(ProtocolError::from);
     let mut ctl = control.borrow_mut();
     match r {
         Ok(rep) => {
@@ -261,11 +285,27 @@ pub fn host_driver(
     }
 }
 
+/// Why a participant binary cannot build its side from the case.
+#[derive(Debug, thiserror::Error)]
+pub enum SideError {
+    /// The case names another solver for this side (or lacks what this binary plays).
+    #[error("{}: {what}", case.display())]
+    WrongSolver {
+        /// The case file.
+        case: PathBuf,
+        /// What is wrong, e.g. "[track] solver is not `dummy`".
+        what: &'static str,
+    },
+    /// Building the side failed.
+    #[error(transparent)]
+    Coupling(#[from] coupling::CouplingError),
+}
+
 /// `main` of a participant binary: parse the arguments, load the case, build the side with
 /// `make`, serve. Exit code 0 on Finish, 2 on bad arguments or case, 1 otherwise.
 pub fn participant_main(
     name: &str,
-    make: impl FnOnce(&ParticipantArgs, &LoadedCase) -> Result<Side, String>,
+    make: impl FnOnce(&ParticipantArgs, &LoadedCase) -> Result<Side, SideError>,
 ) -> i32 {
     let args = match ParticipantArgs::parse(std::env::args().skip(1)) {
         Ok(a) => a,

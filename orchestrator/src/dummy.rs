@@ -14,16 +14,35 @@
 //!   committed state at `t_n` and the guess at `t_{n+1}`. The load on the rail is `F_z = −N`.
 //!   At `t0` the wheel just touches the rail (`N = 0`: no contact load at the initial time).
 
-use crate::error::ProtocolError;
-use crate::msg::{AbortCode, InitInfo, Role, MAX_CONTACT_POINTS, MAX_WHEELS};
-use crate::record::Recording;
-use crate::sides::{TrackSide, VehicleSide, WindowCtx};
-use coupling::{ContactLoad, RailKinematics, RailPoint};
+use coupling::{
+    AbortCode, ContactLoad, CouplingError, Headlines, InitInfo, Participant, RailKinematics,
+    RailPoint, Recording, Role, TrackSide, VehicleSide, WindowCtx, MAX_CONTACT_POINTS, MAX_WHEELS,
+};
+use run_output::{sha256, RowWriter};
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+
+/// A failure of a dummy or of the replayer inside a window.
+#[derive(Debug, thiserror::Error)]
+pub enum DummyError {
+    /// A contact load names a wheel the run does not have.
+    #[error("load on wheel {wheel}, but the run has {wheels} wheels")]
+    WheelOutOfRange {
+        /// The wheel of the load.
+        wheel: usize,
+        /// Wheels of the run.
+        wheels: usize,
+    },
+    /// The recording ends before the run.
+    #[error("{} holds only {windows} windows", path.display())]
+    RecordingTooShort {
+        /// The recording.
+        path: PathBuf,
+        /// Its windows.
+        windows: usize,
+    },
+}
 
 /// Parameters of the dummy track (`[track]` with `solver = "dummy"`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -151,8 +170,8 @@ impl Default for DummyVehicleParams {
     }
 }
 
-fn cfg_err(file: &str, field: &str, expected: &str) -> ProtocolError {
-    ProtocolError::Config {
+fn cfg_err(file: &str, field: &str, expected: &str) -> CouplingError {
+    CouplingError::Config {
         file: file.into(),
         field: field.into(),
         expected: expected.into(),
@@ -165,7 +184,7 @@ fn positive(v: f64) -> bool {
 
 impl DummyTrackParams {
     /// Check ranges.
-    pub fn validate(&self, file: &str) -> Result<(), ProtocolError> {
+    pub fn validate(&self, file: &str) -> Result<(), CouplingError> {
         if !positive(self.rail_mass) {
             return Err(cfg_err(file, "track.rail_mass", "a mass > 0 kg"));
         }
@@ -181,7 +200,7 @@ impl DummyTrackParams {
 
 impl DummyVehicleParams {
     /// Check ranges.
-    pub fn validate(&self, file: &str) -> Result<(), ProtocolError> {
+    pub fn validate(&self, file: &str) -> Result<(), CouplingError> {
         if self.wheels == 0 || self.wheels as usize > MAX_WHEELS {
             return Err(cfg_err(file, "vehicle.wheels", "1 to 64 wheels"));
         }
@@ -212,11 +231,6 @@ impl DummyVehicleParams {
     }
 }
 
-/// SHA-256 of a text.
-pub fn sha256(text: &str) -> [u8; 32] {
-    Sha256::digest(text.as_bytes()).into()
-}
-
 fn dummy_track_hash(salt: u64) -> [u8; 32] {
     sha256(&format!("railsim dummy rail geometry, salt {salt}"))
 }
@@ -224,50 +238,6 @@ fn dummy_track_hash(salt: u64) -> [u8; 32] {
 fn pause(us: u64) {
     if us > 0 {
         std::thread::sleep(Duration::from_micros(us));
-    }
-}
-
-/// Appends whole CSV rows to a file (one `write_all` per row, unbuffered: a killed process
-/// leaves only complete rows).
-#[derive(Debug)]
-pub struct RowWriter {
-    file: std::fs::File,
-    path: PathBuf,
-    row: String,
-}
-
-impl RowWriter {
-    /// Create the file with a header line.
-    pub fn create(path: &Path, header: &str) -> Result<Self, ProtocolError> {
-        let mut file = std::fs::File::create(path).map_err(|source| ProtocolError::Io {
-            path: path.into(),
-            source,
-        })?;
-        file.write_all(header.as_bytes())
-            .map_err(|source| ProtocolError::Io {
-                path: path.into(),
-                source,
-            })?;
-        Ok(RowWriter {
-            file,
-            path: path.into(),
-            row: String::with_capacity(1024),
-        })
-    }
-
-    /// The row buffer (clear it, fill it, then call [`RowWriter::commit`]).
-    pub fn row(&mut self) -> &mut String {
-        &mut self.row
-    }
-
-    /// Write the row buffer.
-    pub fn commit(&mut self) -> Result<(), ProtocolError> {
-        self.file
-            .write_all(self.row.as_bytes())
-            .map_err(|source| ProtocolError::Io {
-                path: self.path.clone(),
-                source,
-            })
     }
 }
 
@@ -320,11 +290,11 @@ impl DummyTrack {
     }
 }
 
-impl TrackSide for DummyTrack {
+impl Participant for DummyTrack {
     fn name(&self) -> &str {
         "track"
     }
-    fn announce(&mut self) -> Result<(Role, InitInfo), ProtocolError> {
+    fn announce(&mut self) -> Result<(Role, InitInfo), CouplingError> {
         Ok((
             Role::Track,
             InitInfo {
@@ -337,7 +307,7 @@ impl TrackSide for DummyTrack {
             },
         ))
     }
-    fn accept(&mut self, run: &InitInfo) -> Result<(), ProtocolError> {
+    fn accept(&mut self, run: &InitInfo) -> Result<(), CouplingError> {
         self.wheels = run.wheels as usize;
         self.state = vec![Sdof::default(); self.wheels];
         self.checkpoint = self.state.clone();
@@ -348,16 +318,36 @@ impl TrackSide for DummyTrack {
                 h.push_str(&format!(",rail{i}_z_m,rail{i}_vz_m_per_s"));
             }
             h.push('\n');
-            self.out = Some(RowWriter::create(p, &h)?);
+            self.out = Some(RowWriter::create(p, &h).map_err(CouplingError::output)?);
         }
         Ok(())
     }
+    fn converged(&mut self, window: u64) -> Result<(), CouplingError> {
+        if let Some(o) = self.out.as_mut() {
+            use std::fmt::Write as _;
+            let r = o.rows();
+            let _ = write!(r, "{window},{:e}", (window + 1) as f64 * self.dt);
+            for s in &self.state {
+                let _ = write!(r, ",{:e},{:e}", s.z, s.v);
+            }
+            r.push('\n');
+            o.end_window().map_err(CouplingError::output)?;
+        }
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<Headlines, CouplingError> {
+        Ok(Headlines::default())
+    }
+    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
+}
+
+impl TrackSide for DummyTrack {
     fn solve(
         &mut self,
         ctx: &WindowCtx,
         loads: &[ContactLoad],
         out: &mut Vec<RailKinematics>,
-    ) -> Result<f64, ProtocolError> {
+    ) -> Result<f64, CouplingError> {
         let t0 = Instant::now();
         if ctx.iteration == 0 {
             self.checkpoint.copy_from_slice(&self.state);
@@ -368,12 +358,15 @@ impl TrackSide for DummyTrack {
         for l in loads {
             let w = l.wheel as usize;
             if w >= self.wheels {
-                return Err(ProtocolError::Solver {
-                    side: "track".into(),
-                    window: ctx.window,
-                    iteration: ctx.iteration,
-                    reason: format!("load on wheel {w}, but the run has {} wheels", self.wheels),
-                });
+                return Err(CouplingError::solver(
+                    "track",
+                    ctx.window,
+                    ctx.iteration,
+                    DummyError::WheelOutOfRange {
+                        wheel: w,
+                        wheels: self.wheels,
+                    },
+                ));
             }
             self.force[w] += l.force[2];
         }
@@ -413,24 +406,6 @@ impl TrackSide for DummyTrack {
         pause(self.p.compute_delay_us);
         Ok(t0.elapsed().as_secs_f64())
     }
-    fn converged(&mut self, window: u64) -> Result<(), ProtocolError> {
-        if let Some(o) = self.out.as_mut() {
-            use std::fmt::Write as _;
-            let r = o.row();
-            r.clear();
-            let _ = write!(r, "{window},{:e}", (window + 1) as f64 * self.dt);
-            for s in &self.state {
-                let _ = write!(r, ",{:e},{:e}", s.z, s.v);
-            }
-            r.push('\n');
-            o.commit()?;
-        }
-        Ok(())
-    }
-    fn finish(&mut self) -> Result<(), ProtocolError> {
-        Ok(())
-    }
-    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
 }
 
 /// The dummy vehicle.
@@ -482,11 +457,11 @@ impl DummyVehicle {
     }
 }
 
-impl VehicleSide for DummyVehicle {
+impl Participant for DummyVehicle {
     fn name(&self) -> &str {
         "vehicle"
     }
-    fn announce(&mut self) -> Result<(Role, InitInfo), ProtocolError> {
+    fn announce(&mut self) -> Result<(Role, InitInfo), CouplingError> {
         let mut info = InitInfo {
             model_hash: sha256(&format!("{:?}", self.p)),
             track_hash: dummy_track_hash(self.p.track_hash_salt),
@@ -506,7 +481,7 @@ impl VehicleSide for DummyVehicle {
         }
         Ok((Role::Vehicle, info))
     }
-    fn accept(&mut self, _run: &InitInfo) -> Result<(), ProtocolError> {
+    fn accept(&mut self, _run: &InitInfo) -> Result<(), CouplingError> {
         if let Some(p) = &self.out_path {
             let mut h = String::from("window,time_s");
             for i in 0..self.p.wheels {
@@ -515,17 +490,38 @@ impl VehicleSide for DummyVehicle {
                 ));
             }
             h.push('\n');
-            self.out = Some(RowWriter::create(p, &h)?);
+            self.out = Some(RowWriter::create(p, &h).map_err(CouplingError::output)?);
         }
         Ok(())
     }
+    fn converged(&mut self, window: u64) -> Result<(), CouplingError> {
+        self.rail_start.copy_from_slice(&self.rail_end);
+        if let Some(o) = self.out.as_mut() {
+            use std::fmt::Write as _;
+            let r = o.rows();
+            let _ = write!(r, "{window},{:e}", (window + 1) as f64 * self.dt);
+            for (s, n) in self.state.iter().zip(&self.last_n) {
+                let _ = write!(r, ",{:e},{:e},{:e}", s[0], s[1], n);
+            }
+            r.push('\n');
+            o.end_window().map_err(CouplingError::output)?;
+        }
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<Headlines, CouplingError> {
+        Ok(Headlines::default())
+    }
+    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
+}
+
+impl VehicleSide for DummyVehicle {
     fn advance(
         &mut self,
         ctx: &WindowCtx,
         points: &[ContactLoad],
         rails: &[RailKinematics],
         out: &mut Vec<ContactLoad>,
-    ) -> Result<f64, ProtocolError> {
+    ) -> Result<f64, CouplingError> {
         let t0 = Instant::now();
         if ctx.iteration == 0 {
             self.checkpoint.copy_from_slice(&self.state);
@@ -592,25 +588,6 @@ impl VehicleSide for DummyVehicle {
         pause(self.p.compute_delay_us);
         Ok(t0.elapsed().as_secs_f64())
     }
-    fn converged(&mut self, window: u64) -> Result<(), ProtocolError> {
-        self.rail_start.copy_from_slice(&self.rail_end);
-        if let Some(o) = self.out.as_mut() {
-            use std::fmt::Write as _;
-            let r = o.row();
-            r.clear();
-            let _ = write!(r, "{window},{:e}", (window + 1) as f64 * self.dt);
-            for (s, n) in self.state.iter().zip(&self.last_n) {
-                let _ = write!(r, ",{:e},{:e},{:e}", s[0], s[1], n);
-            }
-            r.push('\n');
-            o.commit()?;
-        }
-        Ok(())
-    }
-    fn finish(&mut self) -> Result<(), ProtocolError> {
-        Ok(())
-    }
-    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
 }
 
 /// The force replayer: plays a recording back in the vehicle's place.
@@ -626,7 +603,7 @@ pub struct Replayer {
 
 impl Replayer {
     /// Load a recording.
-    pub fn open(path: &Path) -> Result<Self, ProtocolError> {
+    pub fn open(path: &Path) -> Result<Self, CouplingError> {
         let rec = Recording::read(path)?;
         if rec.truncated {
             tracing::warn!(path = %path.display(), "recording is truncated; replaying its complete windows");
@@ -643,11 +620,11 @@ impl Replayer {
     }
 }
 
-impl VehicleSide for Replayer {
+impl Participant for Replayer {
     fn name(&self) -> &str {
         "force-replayer"
     }
-    fn announce(&mut self) -> Result<(Role, InitInfo), ProtocolError> {
+    fn announce(&mut self) -> Result<(Role, InitInfo), CouplingError> {
         let h = &self.rec.header;
         let max = self
             .rec
@@ -676,12 +653,22 @@ impl VehicleSide for Replayer {
             },
         ))
     }
-    fn initial_loads(&mut self, out: &mut Vec<ContactLoad>) -> Result<(), ProtocolError> {
-        out.clear();
-        out.extend_from_slice(&self.rec.header.initial_loads);
+    fn accept(&mut self, _run: &InitInfo) -> Result<(), CouplingError> {
         Ok(())
     }
-    fn accept(&mut self, _run: &InitInfo) -> Result<(), ProtocolError> {
+    fn converged(&mut self, _window: u64) -> Result<(), CouplingError> {
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<Headlines, CouplingError> {
+        Ok(Headlines::default())
+    }
+    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
+}
+
+impl VehicleSide for Replayer {
+    fn initial_loads(&mut self, out: &mut Vec<ContactLoad>) -> Result<(), CouplingError> {
+        out.clear();
+        out.extend_from_slice(&self.rec.header.initial_loads);
         Ok(())
     }
     fn advance(
@@ -690,30 +677,20 @@ impl VehicleSide for Replayer {
         _points: &[ContactLoad],
         _rails: &[RailKinematics],
         out: &mut Vec<ContactLoad>,
-    ) -> Result<f64, ProtocolError> {
-        let f = self
-            .rec
-            .frames
-            .get(ctx.window as usize)
-            .ok_or_else(|| ProtocolError::Solver {
-                side: "force-replayer".into(),
-                window: ctx.window,
-                iteration: ctx.iteration,
-                reason: format!(
-                    "{} holds only {} windows",
-                    self.path.display(),
-                    self.rec.frames.len()
-                ),
-            })?;
+    ) -> Result<f64, CouplingError> {
+        let f = self.rec.frames.get(ctx.window as usize).ok_or_else(|| {
+            CouplingError::solver(
+                "force-replayer",
+                ctx.window,
+                ctx.iteration,
+                DummyError::RecordingTooShort {
+                    path: self.path.clone(),
+                    windows: self.rec.frames.len(),
+                },
+            )
+        })?;
         out.clear();
         out.extend_from_slice(&f.loads);
         Ok(0.0)
     }
-    fn converged(&mut self, _window: u64) -> Result<(), ProtocolError> {
-        Ok(())
-    }
-    fn finish(&mut self) -> Result<(), ProtocolError> {
-        Ok(())
-    }
-    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
 }
