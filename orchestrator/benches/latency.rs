@@ -4,10 +4,9 @@
 //! nodes; `railsim bench latency` measures the same across processes). Criterion reports the
 //! mean; the median and p99 are printed from a separate timed loop.
 
+use coupling::*;
 use criterion::{criterion_group, criterion_main, Criterion};
-use shm_protocol::dummy::{DummyTrack, DummyTrackParams, DummyVehicle, DummyVehicleParams};
-use shm_protocol::ipc::{End, IpcOptions, IpcTransport};
-use shm_protocol::sides::{serve_track, serve_vehicle, Deadlines, ServeOptions, WindowCtx};
+use orchestrator::{DummyTrack, DummyTrackParams, DummyVehicle, DummyVehicleParams};
 use shm_protocol::*;
 use std::time::{Duration, Instant};
 
@@ -40,7 +39,7 @@ fn window(
 
 fn handshake(t: &mut dyn TrackSide, v: &mut dyn VehicleSide) {
     let cfg = CouplingConfig::new(1e-4, WINDOWS);
-    shm_protocol::driver::handshake(&cfg, t, v).unwrap();
+    coupling::handshake(&cfg, t, v).unwrap();
 }
 
 fn stats(name: &str, t: &mut dyn TrackSide, v: &mut dyn VehicleSide, start: u64) -> u64 {

@@ -2,14 +2,11 @@
 //! transports). The dummies form a linear two-mass system per wheel whose monolithic solution is
 //! computed independently here (RK4 with a step 1000× finer than any window).
 
-use coupling::{ContactLoad, RailKinematics};
-use shm_protocol::driver::{Acceleration, CouplingMode, Policy, Predictor};
-use shm_protocol::dummy::{
-    DummyTrack, DummyTrackParams, DummyVehicle, DummyVehicleParams, Replayer,
+use coupling::*;
+use orchestrator::{DummyTrack, DummyTrackParams, DummyVehicle, DummyVehicleParams, Replayer};
+use shm_protocol::{
+    channel_pair, serve_track, serve_vehicle, Deadlines, RemoteTrack, RemoteVehicle, ServeOptions,
 };
-use shm_protocol::msg::{AbortCode, InitInfo};
-use shm_protocol::sides::{serve_track, serve_vehicle, Deadlines, ServeOptions};
-use shm_protocol::*;
 
 fn nop(_: &WindowStats) {}
 
@@ -60,7 +57,7 @@ fn run_direct(
     vp: &DummyVehicleParams,
     outputs: &DriverOutputs,
     out_dir: Option<&std::path::Path>,
-) -> Result<Outcome, ProtocolError> {
+) -> Result<Outcome, CouplingError> {
     let mut t = DummyTrack::new(tp.clone(), cfg.time_step, cfg.windows, out_dir);
     let mut v = DummyVehicle::new(vp.clone(), cfg.time_step, cfg.windows, out_dir);
     let mut stats = Vec::new();
@@ -211,7 +208,7 @@ fn strict_policy_stops_with_a_diagnostic_and_warn_goes_on() {
         .err()
         .unwrap();
     match &e {
-        ProtocolError::NotConverged {
+        CouplingError::NotConverged {
             window, iterations, ..
         } => {
             assert_eq!(*iterations, 2);
@@ -246,7 +243,7 @@ fn a_diverging_run_stops_with_window_and_residuals_and_no_nan_in_outputs() {
         .err()
         .unwrap();
     match &e {
-        ProtocolError::Diverged { window, res_d, .. } => {
+        CouplingError::Diverged { window, res_d, .. } => {
             assert_eq!(*window, 0);
             assert!(res_d.is_finite() && *res_d > c.divergence_limit);
         }
@@ -274,7 +271,7 @@ fn nan_from_a_solver_is_rejected_naming_side_and_window() {
     .err()
     .unwrap();
     assert!(
-        matches!(&e, ProtocolError::NonFinite { window: 3, from, .. } if from == "track"),
+        matches!(&e, CouplingError::NonFinite { window: 3, from, .. } if from == "track"),
         "{e}"
     );
     let vp = DummyVehicleParams {
@@ -291,7 +288,7 @@ fn nan_from_a_solver_is_rejected_naming_side_and_window() {
     .err()
     .unwrap();
     assert!(
-        matches!(&e, ProtocolError::NonFinite { window: 4, from, .. } if from == "vehicle"),
+        matches!(&e, CouplingError::NonFinite { window: 4, from, .. } if from == "vehicle"),
         "{e}"
     );
 }
@@ -312,7 +309,7 @@ fn handshake_mismatches_give_clear_errors() {
     )
     .err()
     .unwrap();
-    assert!(matches!(e, ProtocolError::ModelHashMismatch { .. }), "{e}");
+    assert!(matches!(e, CouplingError::ModelHashMismatch { .. }), "{e}");
     assert!(e.to_string().contains("rail geometry"));
     let vp = DummyVehicleParams {
         initial_contact: true,
@@ -328,12 +325,12 @@ fn handshake_mismatches_give_clear_errors() {
     .err()
     .unwrap();
     assert!(
-        matches!(e, ProtocolError::ContactAtStart { count: 4, .. }),
+        matches!(e, CouplingError::ContactAtStart { count: 4, .. }),
         "{e}"
     );
     // The same vehicle is accepted with a static-equilibrium start (and only then).
     let mut cs = c.clone();
-    cs.start = shm_protocol::driver::StartMode::StaticEquilibrium;
+    cs.start = StartMode::StaticEquilibrium;
     run_direct(
         &cs,
         &DummyTrackParams::default(),
@@ -349,7 +346,7 @@ fn handshake_mismatches_give_clear_errors() {
     assert!(
         matches!(
             e,
-            ProtocolError::InitMismatch {
+            CouplingError::InitMismatch {
                 field: "time_step",
                 ..
             }
@@ -431,7 +428,7 @@ fn replaying_a_recording_reproduces_the_fe_outputs_bit_for_bit() {
     let mut t = DummyTrack::new(other, cfg.time_step, cfg.windows, None);
     let mut r = Replayer::open(&rec).unwrap();
     let e = run_coupled(&rc, &mut t, &mut r, &DriverOutputs::default(), &mut nop).unwrap_err();
-    assert!(matches!(e, ProtocolError::ModelHashMismatch { .. }), "{e}");
+    assert!(matches!(e, CouplingError::ModelHashMismatch { .. }), "{e}");
     assert!(e.to_string().contains("recording"));
 }
 
@@ -439,23 +436,35 @@ fn replaying_a_recording_reproduces_the_fe_outputs_bit_for_bit() {
 /// every odd iteration: the flicker of a tiny tread patch in a two-point contact zone.
 struct FlickeringPatch(DummyVehicle);
 
-impl VehicleSide for FlickeringPatch {
+impl Participant for FlickeringPatch {
     fn name(&self) -> &str {
         self.0.name()
     }
-    fn announce(&mut self) -> Result<(Role, InitInfo), ProtocolError> {
+    fn announce(&mut self) -> Result<(Role, InitInfo), CouplingError> {
         self.0.announce()
     }
-    fn accept(&mut self, run: &InitInfo) -> Result<(), ProtocolError> {
+    fn accept(&mut self, run: &InitInfo) -> Result<(), CouplingError> {
         self.0.accept(run)
     }
+    fn converged(&mut self, window: u64) -> Result<(), CouplingError> {
+        self.0.converged(window)
+    }
+    fn finish(&mut self) -> Result<Headlines, CouplingError> {
+        self.0.finish()
+    }
+    fn abort(&mut self, code: AbortCode, reason: &str) {
+        self.0.abort(code, reason)
+    }
+}
+
+impl VehicleSide for FlickeringPatch {
     fn advance(
         &mut self,
         ctx: &WindowCtx,
         points: &[ContactLoad],
         rails: &[RailKinematics],
         out: &mut Vec<ContactLoad>,
-    ) -> Result<f64, ProtocolError> {
+    ) -> Result<f64, CouplingError> {
         let t = self.0.advance(ctx, points, rails, out)?;
         if ctx.iteration % 2 == 1 {
             let mut ghost = out[0];
@@ -465,15 +474,6 @@ impl VehicleSide for FlickeringPatch {
             out.push(ghost);
         }
         Ok(t)
-    }
-    fn converged(&mut self, window: u64) -> Result<(), ProtocolError> {
-        self.0.converged(window)
-    }
-    fn finish(&mut self) -> Result<(), ProtocolError> {
-        self.0.finish()
-    }
-    fn abort(&mut self, code: AbortCode, reason: &str) {
-        self.0.abort(code, reason)
     }
 }
 

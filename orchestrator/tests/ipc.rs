@@ -2,9 +2,8 @@
 //! code path as between processes. Cross-process tests (SIGKILL, SIGSTOP) live in the
 //! orchestrator crate.
 
-use shm_protocol::dummy::{DummyTrack, DummyTrackParams, DummyVehicle, DummyVehicleParams};
-use shm_protocol::ipc::{channel_exists, End, IpcOptions, IpcTransport};
-use shm_protocol::sides::{serve_track, serve_vehicle, Deadlines, ServeOptions};
+use coupling::*;
+use orchestrator::{DummyTrack, DummyTrackParams, DummyVehicle, DummyVehicleParams};
 use shm_protocol::*;
 use std::time::{Duration, Instant};
 
@@ -143,7 +142,9 @@ fn version_mismatch_over_ipc_is_a_clear_error() {
         ..ServeOptions::default()
     };
     let (th, vh) = spawn_solvers(&id, &cfg, None, bad, ok);
-    let e = run_coupled(&cfg, &mut rt, &mut rv, &DriverOutputs::default(), &mut nop).unwrap_err();
+    let e = ProtocolError::from(
+        run_coupled(&cfg, &mut rt, &mut rv, &DriverOutputs::default(), &mut nop).unwrap_err(),
+    );
     assert!(
         matches!(e, ProtocolError::VersionMismatch { found: 99, .. }),
         "{e}"
@@ -169,7 +170,9 @@ fn over_capacity_count_over_ipc_is_rejected() {
         ..ServeOptions::default()
     };
     let (th, vh) = spawn_solvers(&id, &cfg, None, ok, forge);
-    let e = run_coupled(&cfg, &mut rt, &mut rv, &DriverOutputs::default(), &mut nop).unwrap_err();
+    let e = ProtocolError::from(
+        run_coupled(&cfg, &mut rt, &mut rv, &DriverOutputs::default(), &mut nop).unwrap_err(),
+    );
     assert!(
         matches!(
             e,

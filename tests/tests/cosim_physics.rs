@@ -4,7 +4,10 @@
 //! the vehicle's weight from its masses. Also the one-way coupling mode (thesis §3.5.2 Case 2).
 //! Every spawned process is killed on drop and every wait has a deadline.
 
-use coupling::{ContactLoad, RailKinematics};
+use coupling::{
+    AbortCode, ContactLoad, CouplingError, Headlines, InitInfo, Participant, RailKinematics, Role,
+    TrackSide, WindowCtx, MAX_CONTACT_POINTS,
+};
 use fe_track::model::{read_track_file, TrackModel};
 use fe_track::newmark::{Newmark, NewmarkParams};
 use std::collections::BTreeMap;
@@ -110,7 +113,7 @@ fn static_start_has_no_transient_and_the_deflection_under_the_wheels_is_the_stat
     );
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let rows = track_rows(&o);
-    let rec = shm_protocol::record::Recording::read(&o.join("recording.rsrec")).unwrap();
+    let rec = coupling::Recording::read(&o.join("recording.rsrec")).unwrap();
     let init = &rec.header.initial_loads;
     let wheels: std::collections::BTreeSet<u32> = init.iter().map(|l| l.wheel).collect();
     assert_eq!(wheels.len(), 8, "8 wheels in contact at t0");
@@ -253,8 +256,8 @@ fn static_start_has_no_transient_and_the_deflection_under_the_wheels_is_the_stat
 
 /// The vehicle's weight m·g [N] from its model (8 × the static wheel load = Σ masses · 9.81).
 fn vehicle_weight(case: &Path) -> f64 {
-    let lc = shm_protocol::case::LoadedCase::load(case).unwrap();
-    let v = mb_vehicle::cosim::MbVehicleSide::from_case(&lc, None).unwrap();
+    let lc = orchestrator::LoadedCase::load(case).unwrap();
+    let v = lc.mb_vehicle_side(None).unwrap();
     8.0 * v.sim().static_wheel_load()
 }
 
@@ -265,51 +268,48 @@ struct RigidTrack {
     windows: u64,
 }
 
-impl shm_protocol::TrackSide for RigidTrack {
+impl Participant for RigidTrack {
     fn name(&self) -> &str {
         "rigid-track"
     }
-    fn announce(
-        &mut self,
-    ) -> Result<(shm_protocol::Role, shm_protocol::msg::InitInfo), shm_protocol::ProtocolError>
-    {
+    fn announce(&mut self) -> Result<(Role, InitInfo), CouplingError> {
         Ok((
-            shm_protocol::Role::Track,
-            shm_protocol::msg::InitInfo {
+            Role::Track,
+            InitInfo {
                 track_hash: self.track_hash,
                 time_step: self.dt,
                 windows: self.windows,
-                max_points: shm_protocol::MAX_CONTACT_POINTS as u32,
+                max_points: MAX_CONTACT_POINTS as u32,
                 ..Default::default()
             },
         ))
     }
-    fn initial_loads(&mut self, _: &[ContactLoad]) -> Result<(), shm_protocol::ProtocolError> {
+    fn accept(&mut self, _: &InitInfo) -> Result<(), CouplingError> {
         Ok(())
     }
-    fn accept(
-        &mut self,
-        _: &shm_protocol::msg::InitInfo,
-    ) -> Result<(), shm_protocol::ProtocolError> {
+    fn converged(&mut self, _: u64) -> Result<(), CouplingError> {
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<Headlines, CouplingError> {
+        Ok(Headlines::default())
+    }
+    fn abort(&mut self, _: AbortCode, _: &str) {}
+}
+
+impl TrackSide for RigidTrack {
+    fn initial_loads(&mut self, _: &[ContactLoad]) -> Result<(), CouplingError> {
         Ok(())
     }
     fn solve(
         &mut self,
-        _: &shm_protocol::WindowCtx,
+        _: &WindowCtx,
         loads: &[ContactLoad],
         out: &mut Vec<RailKinematics>,
-    ) -> Result<f64, shm_protocol::ProtocolError> {
+    ) -> Result<f64, CouplingError> {
         out.clear();
         out.resize(loads.len(), RailKinematics::default());
         Ok(0.0)
     }
-    fn converged(&mut self, _: u64) -> Result<(), shm_protocol::ProtocolError> {
-        Ok(())
-    }
-    fn finish(&mut self) -> Result<(), shm_protocol::ProtocolError> {
-        Ok(())
-    }
-    fn abort(&mut self, _: shm_protocol::msg::AbortCode, _: &str) {}
 }
 
 #[test]
@@ -361,24 +361,24 @@ fn one_way_run_replays_bit_for_bit_and_its_vehicle_runs_on_rigid_rails() {
 
     // The vehicle of the one-way run equals the vehicle on rigid rails: the same vehicle
     // side, driven in explicit mode against a track that never deforms.
-    let lc = shm_protocol::case::LoadedCase::load(&c).unwrap();
+    let lc = orchestrator::LoadedCase::load(&c).unwrap();
     let o3 = d.path().join("rigid");
     std::fs::create_dir_all(&o3).unwrap();
-    let mut v = mb_vehicle::cosim::MbVehicleSide::from_case(&lc, Some(&o3)).unwrap();
-    let geo = shm_protocol::geometry::track_geometry_from_config(&track_config()).unwrap();
+    let mut v = lc.mb_vehicle_side(Some(&o3)).unwrap();
+    let geo = coupling::track_geometry_from_config(&track_config()).unwrap();
     let mut cfg = lc.run_coupling().unwrap();
-    cfg.mode = shm_protocol::driver::CouplingMode::Explicit;
-    cfg.predictor = shm_protocol::driver::Predictor::Zero;
+    cfg.mode = coupling::CouplingMode::Explicit;
+    cfg.predictor = coupling::Predictor::Zero;
     let mut t = RigidTrack {
-        track_hash: shm_protocol::geometry::rail_geometry_hash(&geo).unwrap(),
+        track_hash: coupling::rail_geometry_hash(&geo).unwrap(),
         dt: cfg.time_step,
         windows: cfg.windows,
     };
-    shm_protocol::run_coupled(
+    coupling::run_coupled(
         &cfg,
         &mut t,
         &mut v,
-        &shm_protocol::DriverOutputs::default(),
+        &coupling::DriverOutputs::default(),
         &mut |_| {},
     )
     .unwrap();

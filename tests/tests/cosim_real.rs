@@ -117,7 +117,7 @@ fn sigkill_real(role: &str, binary: &str, at: usize) {
     let d = tempfile::tempdir().unwrap();
     let c = case(d.path(), "kill", 2500, "start = \"static_equilibrium\"");
     let out = d.path().join("out");
-    let child = Command::new(RAILSIM)
+    let child = Command::new(railsim())
         .args(["run", s(&c), "--out", s(&out)])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -164,7 +164,7 @@ fn sigkill_real(role: &str, binary: &str, at: usize) {
     let rows = log.lines().count() - 1;
     assert!(rows >= at);
     assert!(log.ends_with('\n'));
-    let rec = shm_protocol::record::Recording::read(&out.join("recording.rsrec")).unwrap();
+    let rec = coupling::Recording::read(&out.join("recording.rsrec")).unwrap();
     assert_eq!(rec.frames.len(), rows);
     for f in ["track.csv", "vehicle.csv"] {
         let t = std::fs::read_to_string(out.join(f)).unwrap();
@@ -186,7 +186,7 @@ fn sigkill_real(role: &str, binary: &str, at: usize) {
     let run_id = m["extra"]["run_id"].as_str().unwrap();
     for ch in ["control", "vehicle"] {
         assert!(
-            !shm_protocol::ipc::channel_exists(run_id, ch).unwrap(),
+            !shm_protocol::channel_exists(run_id, ch).unwrap(),
             "{ch} service left behind"
         );
     }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn railsim() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_railsim"))
+    Command::new(railsim_tests::bin("railsim"))
 }
 
 fn repo() -> PathBuf {

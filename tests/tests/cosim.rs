@@ -180,7 +180,7 @@ fn sigkill_case(role: &str, binary: &str, seed: u64) {
         reason.contains(&format!("after {rows} complete windows")),
         "{reason}"
     );
-    let rec = shm_protocol::record::Recording::read(&out.join("recording.rsrec")).unwrap();
+    let rec = coupling::Recording::read(&out.join("recording.rsrec")).unwrap();
     assert_eq!(rec.frames.len(), rows);
     for f in ["track.csv", "vehicle.csv"] {
         let t = std::fs::read_to_string(out.join(f)).unwrap();
@@ -192,7 +192,7 @@ fn sigkill_case(role: &str, binary: &str, seed: u64) {
     let run_id = m["extra"]["run_id"].as_str().unwrap();
     for ch in ["control", "track", "vehicle"] {
         assert!(
-            !shm_protocol::ipc::channel_exists(run_id, ch).unwrap(),
+            !shm_protocol::channel_exists(run_id, ch).unwrap(),
             "{ch} service left behind"
         );
     }

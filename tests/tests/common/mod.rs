@@ -1,4 +1,4 @@
-//! Helpers shared by the orchestrator's process-level tests: spawn `railsim`, wait for it under
+//! Helpers shared by the process-level system tests: spawn `railsim`, wait for it under
 //! a deadline (killed and reaped on any exit path), paths, the deterministic part of a
 //! coupling log.
 #![allow(dead_code)] // each test crate uses its own subset
@@ -7,7 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-pub const RAILSIM: &str = env!("CARGO_BIN_EXE_railsim");
+/// The `railsim` binary of this test's profile (its solver binaries sit next to it).
+pub fn railsim() -> PathBuf {
+    railsim_tests::bin("railsim")
+}
 
 /// Kills and reaps the child on drop.
 pub struct Guard(pub Option<Child>);
@@ -45,7 +48,7 @@ impl Guard {
 
 /// Spawn `railsim ARGS` with piped stdout/stderr.
 pub fn spawn(args: &[&str]) -> Guard {
-    let c = Command::new(RAILSIM)
+    let c = Command::new(railsim())
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
