@@ -11,7 +11,7 @@
 //! output folder. So a co-simulation has two busy processes, one per core, and one
 //! request–reply per coupling iteration. `railsim` stays the supervisor: it talks to the host
 //! over the status channel `control` (the host sends `Progress` at most every 100 ms, then
-//! `Finished` with the run's totals, or `Abort` with the reason; `railsim` may send `Abort`,
+//! `Finished` with the run's totals and headline values, or `Abort` with the reason; `railsim` may send `Abort`,
 //! which the host sees within 10 ms while waiting for the vehicle), watches both children's
 //! exit status, and the host's heartbeats on `control`.
 //!

@@ -6,12 +6,12 @@
 //! run id: `railsim/<run id>/<channel>/<direction>/…`, so two runs on one machine never meet.
 //!
 //! Waiting: the receiver busy-polls its subscriber for an **adaptive spin budget**, then blocks
-//! on the event listener in slices of at most `IpcOptions::slice` (10 ms). The budget is `3 × s ×` a running mean of
-//! this endpoint's recent waits (exponential, weight 1/8, each sample capped at the maximum),
-//! clamped to `[20 µs, IpcOptions::spin]` (default maximum 2 ms): a peer whose compute takes
-//! 0.1–0.7 ms per request is awaited by spinning (reply seen within a µs, DESIGN §8) instead
-//! of by an OS wake-up (~80 µs from an idle core on this VM), while a wait longer than the
-//! budget falls back to blocking.
+//! on the event listener in slices of at most `IpcOptions::slice` (10 ms). The budget is
+//! `3 × s ×` a running mean of this endpoint's recent waits (exponential, weight 1/8, each
+//! sample capped at the maximum), clamped to `[20 µs, IpcOptions::spin]` (default maximum
+//! 2 ms): a peer whose compute takes a fraction of a millisecond per request is awaited by
+//! spinning (the reply is seen at once, DESIGN §8) instead of by an OS wake-up, while a wait
+//! longer than the budget falls back to blocking.
 //!
 //! The scale `s ∈ [1/256, 1]` protects a **loaded machine** (more runnable threads than cores,
 //! where a spinner takes the core its peer needs and, in CFS, the spinning is charged against
@@ -22,16 +22,14 @@
 //!
 //! Above that, an adaptive endpoint does not spin at all while the machine is oversubscribed
 //! (more runnable tasks than cores plus 0.75, averaged over the last ~0.5 s of
-//! `/proc/loadavg` samples): spinning only pays when the peer has a core of its own. Measured
-//! on the 2-core VM with other builds running (quickstart shortened to 800 windows):
-//! spinning without this check 15.5 s, always blocking 4.9 s, with it 3.8–4.9 s, in-process
-//! 3.3–4.6 s (the load varied); on the quiet machine spinning is the faster (numbers in
-//! `configs/cases/quickstart.toml`). The spin can be fixed per process with the environment
-//! variable [`SPIN_ENV`]. The spin does not `sched_yield`: on the loaded VM yielding handed
-//! the core to unrelated processes and made the median wait per iteration ~50 µs.
+//! `/proc/loadavg` samples): spinning only pays when the peer has a core of its own (timings
+//! in `docs/performance.md`). The spin can be fixed per process with the environment variable
+//! [`SPIN_ENV`]. The spin does not `sched_yield`: on a loaded machine yielding hands the core
+//! to unrelated processes.
 //!
-//! Between blocking slices a wait checks the overall deadline, the peer's heartbeat age, an optional liveness hook (the orchestrator
-//! checks its children's exit status there), and every 100 ms the iceoryx2 node list for the
+//! Between blocking slices a wait checks the overall deadline, the peer's heartbeat age, an
+//! optional liveness hook (the orchestrator checks its children's exit status there), and every
+//! 100 ms the iceoryx2 node list for the
 //! peer's node in state `NodeState::Dead` (DESIGN §8: a dead server's ports look connected
 //! until someone runs dead-node cleanup). Dead nodes are cleaned up with
 //! `try_cleanup_dead_nodes()` when detected, at connect time and on drop.

@@ -153,6 +153,21 @@ impl Default for Message {
     }
 }
 
+/// The headline values of a side as one kinematics item: `displacement` holds the values,
+/// `rotation` 1 where a value is present and 0 where not.
+fn headline_item(h: &Headlines) -> RailKinematics {
+    let v = [
+        h.rail_max_abs_displacement_z,
+        h.rail_max_abs_dynamic_displacement_z,
+        h.wheel_max_vertical_load,
+    ];
+    RailKinematics {
+        displacement: v.map(|x| x.unwrap_or(0.0)),
+        rotation: v.map(|x| if x.is_some() { 1.0 } else { 0.0 }),
+        velocity: [0.0; 3],
+    }
+}
+
 fn all_finite(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
@@ -264,19 +279,10 @@ impl Message {
         String::from_utf8_lossy(&self.text[..end]).into_owned()
     }
 
-    /// Put the headline values of a side into a `Finished` message (kinematics item 0:
-    /// `displacement` = the values, `rotation` = 1 where a value is present, else 0).
+    /// Put the headline values of a side into a `Finished` message (kinematics item 0, see
+    /// [`headline_item`]).
     pub fn set_headlines(&mut self, h: &Headlines) {
-        let v = [
-            h.rail_max_abs_displacement_z,
-            h.rail_max_abs_dynamic_displacement_z,
-            h.wheel_max_vertical_load,
-        ];
-        self.kinematics[0] = RailKinematics {
-            displacement: v.map(|x| x.unwrap_or(0.0)),
-            rotation: v.map(|x| if x.is_some() { 1.0 } else { 0.0 }),
-            velocity: [0.0; 3],
-        };
+        self.kinematics[0] = headline_item(h);
         self.header.count = 1;
     }
 
@@ -301,10 +307,8 @@ impl Message {
 
     /// Put the totals of a run into a `Finished` message (in the kinematics array: three
     /// items of three numbers, counts as exact `f64` integers, then the headline values as
-    /// item 3, see [`Message::set_headlines`]).
+    /// item 3, see [`headline_item`]).
     pub fn set_report(&mut self, r: &DriverReport) {
-        self.set_headlines(&r.headlines);
-        self.kinematics[3] = self.kinematics[0];
         let v = [
             [
                 r.windows as f64,
@@ -320,6 +324,7 @@ impl Message {
                 ..RailKinematics::default()
             };
         }
+        self.kinematics[3] = headline_item(&r.headlines);
         self.header.count = 4;
     }
 
@@ -633,6 +638,35 @@ mod tests {
             m.check("driver").unwrap_err(),
             ProtocolError::OutOfRange { field: "rail", .. }
         ));
+    }
+
+    #[test]
+    fn report_and_headlines_round_trip() {
+        let mut m = Message::boxed();
+        m.begin(MessageKind::Finished, Role::Track, 0, 0);
+        let r = DriverReport {
+            windows: 7,
+            iterations: 20,
+            max_iterations: 4,
+            unconverged: 1,
+            mb_compute: 0.5,
+            fe_compute: 0.25,
+            wait: 0.125,
+            exchange: 0.0625,
+            wall: 1.5,
+            headlines: Headlines {
+                rail_max_abs_displacement_z: Some(1.7e-3),
+                rail_max_abs_dynamic_displacement_z: None,
+                wheel_max_vertical_load: Some(5.5e4),
+            },
+        };
+        m.set_report(&r);
+        assert_eq!(m.check("track").unwrap(), MessageKind::Finished);
+        assert_eq!(m.report(), r);
+        m.begin(MessageKind::Finished, Role::Vehicle, 0, 0);
+        assert_eq!(m.headlines(), Headlines::default());
+        m.set_headlines(&r.headlines);
+        assert_eq!(m.headlines(), r.headlines);
     }
 
     #[test]

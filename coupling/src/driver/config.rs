@@ -58,9 +58,9 @@ pub enum Predictor {
 ///   refuses a participant that announces contact at t0 ([`CouplingError::ContactAtStart`]).
 /// * `static_equilibrium`: a vehicle standing on the rails at t0. The vehicle announces its
 ///   contact count at t0 and sends its t0 contact loads with its `Init` announcement; the
-///   driver passes them to the track with the `InitAck` ([`crate::TrackSide::initial_loads`]), and
-///   the track starts in static equilibrium under gravity and those loads (`v0 = a0 = 0`).
-///   Contact at t0 is accepted in this mode only. The loads are stored in the recording's
+///   driver passes them to the track with the `InitAck`
+///   ([`crate::TrackSide::initial_loads`]), and the track starts in static equilibrium under
+///   gravity and those loads (`v0 = a0 = 0`). Contact at t0 is accepted in this mode only. The loads are stored in the recording's
 ///   header, so that a replay starts from the same equilibrium.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
