@@ -13,8 +13,9 @@
 //! iceoryx2 node, reply deadline) and reports its failures with `Abort` (the full reason is the
 //! last line of its log). On failure the orchestrator sends Abort to the host, gives the
 //! children 0.5 s to exit, kills what is left, removes dead nodes' stale resources, cuts the
-//! outputs to the last complete window ([`reconcile_outputs`]) and records
-//! `Failed { reason }` in the manifest.
+//! driver's files (coupling log, recording) to the last complete window ([`reconcile_outputs`];
+//! the solvers' files end at or before it and are not touched) and records `Failed { reason }`
+//! in the manifest. Headline values come from the driver's report (`finish()` of each side).
 //!
 //! In-process mode (`--in-process`): the same driver calls the solvers directly; the outputs
 //! are bit-identical to the two-process run's.
