@@ -44,7 +44,8 @@
 //! config's `[track.geometry]` ([`coupling::rail_geometry_hash`]); the vehicle side computes
 //! it from the same file.
 
-use crate::history::{resolve_points, HistorySpec, HistoryWriter};
+use crate::config::OutputSpec;
+use crate::history::{resolve_points, HistoryWriter};
 use crate::model::{read_track_file, TrackModel};
 use crate::newmark::{Checkpoint, Newmark, NewmarkParams};
 use coupling::{
@@ -127,7 +128,7 @@ pub struct FeTrackSide {
     max_abs_z: f64,
     max_sent_z: f64,
     out_dir: Option<PathBuf>,
-    history_spec: HistorySpec,
+    history_spec: OutputSpec,
     history_nodes: Vec<usize>,
     history: Option<HistoryWriter>,
 }

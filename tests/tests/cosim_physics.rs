@@ -8,8 +8,8 @@ use coupling::{
     AbortCode, ContactLoad, CouplingError, Headlines, InitInfo, Participant, RailKinematics, Role,
     TrackSide, WindowCtx, MAX_CONTACT_POINTS,
 };
-use fe_track::model::{read_track_file, TrackModel};
-use fe_track::newmark::{Newmark, NewmarkParams};
+use fe_track::{read_track_file, TrackModel};
+use fe_track::{Newmark, NewmarkParams};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
