@@ -118,23 +118,8 @@ impl Relaxation {
 #[cfg(test)]
 mod tests {
     use super::super::predictor::guess_at_loads;
+    use super::super::test_support::load;
     use super::*;
-    use crate::contract::RailPoint;
-
-    fn load(wheel: u32, patch: u32, lat: f64) -> ContactLoad {
-        ContactLoad {
-            wheel,
-            patch,
-            point: RailPoint {
-                rail: wheel % 2,
-                _pad: 0,
-                s: 10.0,
-                offset: [lat, -1e-3],
-            },
-            force: [0.0, 0.0, -5e4],
-            moment: [0.0; 3],
-        }
-    }
 
     /// A tread patch appears next to a wheel's flange-root patch (thesis §3.5.2 Case 3). The
     /// rail cross-section is rigid: the track's answer at a point at offset `e` is

@@ -38,6 +38,28 @@ mod handshake;
 mod log;
 mod predictor;
 
+/// Builders shared by the driver's unit tests.
+#[cfg(test)]
+mod test_support {
+    use crate::contract::{ContactLoad, RailPoint};
+
+    /// A 50 kN vertical load of `wheel`'s `patch` at lateral offset `lat` [m], s = 10 m.
+    pub(super) fn load(wheel: u32, patch: u32, lat: f64) -> ContactLoad {
+        ContactLoad {
+            wheel,
+            patch,
+            point: RailPoint {
+                rail: wheel % 2,
+                _pad: 0,
+                s: 10.0,
+                offset: [lat, -1e-3],
+            },
+            force: [0.0, 0.0, -5e4],
+            moment: [0.0; 3],
+        }
+    }
+}
+
 pub use config::{
     Acceleration, CouplingConfig, CouplingMode, Policy, Predictor, StartMode, Tolerance,
 };

@@ -141,23 +141,8 @@ pub(super) fn guess_at_loads(
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_support::load;
     use super::*;
-    use crate::contract::RailPoint;
-
-    fn load(wheel: u32, patch: u32, lat: f64) -> ContactLoad {
-        ContactLoad {
-            wheel,
-            patch,
-            point: RailPoint {
-                rail: wheel % 2,
-                _pad: 0,
-                s: 10.0,
-                offset: [lat, -1e-3],
-            },
-            force: [0.0, 0.0, -5e4],
-            moment: [0.0; 3],
-        }
-    }
 
     fn kin(z: f64) -> RailKinematics {
         RailKinematics {
