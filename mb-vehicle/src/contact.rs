@@ -120,7 +120,7 @@ pub struct ConicalContactConfig {
 
 impl ConicalContactConfig {
     /// The conical reference for Manchester benchmark vehicle 1 at conicity `conicity`: its
-    /// wheels (r0 = 0.46 m, e0 = 0.75 m, `../shared/reference/vehicles/`), the defaults
+    /// wheels (r0 = 0.46 m, e0 = 0.75 m, `docs/reference/vehicles/`), the defaults
     /// documented on the fields (K = 8e10 N/m^1.5, no damping), f11 = f22 = 1e7 N at a
     /// 60 kN reference load, μ = 0.4. Change fields with struct update syntax.
     pub fn manchester(conicity: f64) -> Self {
