@@ -10,7 +10,7 @@
 //! optionally on a moving active window around the loads ([`WindowParams`], `[solver.window]` /
 //! `[track.cosim.window]`), with fixed-point histories ([`OutputSpec`]) written by
 //! [`HistoryWriter`]. The standalone runs are [`run_static_case`] (`railsim static`) and
-//! [`run_fe_case`] (`railsim fe`); the co-simulation participant is [`cosim::FeTrackSide`].
+//! [`run_fe_case`] (`railsim fe`); the co-simulation participant is [`FeTrackSide`].
 //!
 //! Co-simulation hooks on [`Newmark`]: [`Newmark::step`] (exactly one Δt with given contact
 //! loads), [`Newmark::checkpoint`] / [`Newmark::checkpoint_into`] / [`Newmark::restore`] (state
@@ -35,7 +35,7 @@ mod annex_a;
 mod assembly;
 mod case;
 mod config;
-pub mod cosim;
+mod cosim;
 mod element;
 mod error;
 mod factor;
@@ -52,6 +52,7 @@ mod statics;
 mod vtk;
 mod window;
 
+pub use cosim::{FeTrackSide, TRACK_CSV_HEADER};
 pub use error::{FeError, Result};
 
 // Input: the track config (Annex A) and the tables shared by case files and `[track.cosim]`.

@@ -6,7 +6,7 @@
 
 use coupling::{ContactLoad, RailKinematics};
 use coupling::{InitInfo, Participant, StartMode, TrackSide, WindowCtx};
-use fe_track::cosim::FeTrackSide;
+use fe_track::FeTrackSide;
 use fe_track::{MovingLoad, MovingLoads};
 use std::path::{Path, PathBuf};
 

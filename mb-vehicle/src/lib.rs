@@ -10,7 +10,7 @@
 mod case;
 mod config;
 mod contact;
-pub mod cosim;
+mod cosim;
 mod error;
 mod force;
 mod math;
@@ -30,6 +30,7 @@ pub use config::{
 pub use contact::{
     ConicalContact, ConicalContactConfig, ContactModel, ContactQuery, PatchOut, WheelsetContactOut,
 };
+pub use cosim::{MbVehicleSetup, MbVehicleSide, WindowRails, VEHICLE_CSV_HEADER};
 pub use error::VehicleError;
 pub use force::{Attach, BumpStop, Bushing, Characteristic, ForceElement, Spring};
 pub use sim::{

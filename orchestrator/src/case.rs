@@ -27,8 +27,8 @@
 
 use crate::dummy::{DummyTrackParams, DummyVehicleParams};
 use coupling::{CouplingConfig, CouplingError, CouplingMode};
-use fe_track::cosim::FeTrackSide;
-use mb_vehicle::cosim::{MbVehicleSetup, MbVehicleSide};
+use fe_track::FeTrackSide;
+use mb_vehicle::{MbVehicleSetup, MbVehicleSide};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
