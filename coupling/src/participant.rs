@@ -108,10 +108,13 @@ pub trait Participant {
     /// Window `window` converged: keep the state, record its outputs (all rows of the window
     /// at once, so that a stopped run leaves whole windows).
     fn converged(&mut self, window: u64) -> Result<(), CouplingError>;
-    /// The run is complete: flush outputs; return the side's headline values.
-    fn finish(&mut self) -> Result<Headlines, CouplingError>;
-    /// The run stops early (best effort, never fails).
-    fn abort(&mut self, code: AbortCode, reason: &str);
+    /// The run is complete: flush outputs; return the side's headline values. Default: nothing
+    /// to flush, no headline values.
+    fn finish(&mut self) -> Result<Headlines, CouplingError> {
+        Ok(Headlines::default())
+    }
+    /// The run stops early (best effort, never fails). Default: nothing to do.
+    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
     /// Communication times since the last call (zero for local sides).
     fn take_comm_times(&mut self) -> CommTimes {
         CommTimes::default()

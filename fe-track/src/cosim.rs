@@ -49,8 +49,8 @@ use crate::history::{resolve_points, HistoryWriter};
 use crate::model::{parse_track_config, TrackModel};
 use crate::newmark::{Checkpoint, Newmark, NewmarkParams};
 use coupling::{
-    AbortCode, ContactLoad, CouplingError, Headlines, InitInfo, Participant, RailKinematics,
-    RailPoint, Role, StartMode, TrackSide, WindowCtx, MAX_CONTACT_POINTS,
+    ContactLoad, CouplingError, Headlines, InitInfo, Participant, RailKinematics, RailPoint, Role,
+    StartMode, TrackSide, WindowCtx, MAX_CONTACT_POINTS,
 };
 use nalgebra::Vector3;
 use run_output::{sha256, RowWriter};
@@ -346,7 +346,6 @@ impl Participant for FeTrackSide {
             wheel_max_vertical_load: None,
         })
     }
-    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
 }
 
 impl TrackSide for FeTrackSide {

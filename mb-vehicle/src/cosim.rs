@@ -28,8 +28,8 @@
 use crate::config::VehicleConfig;
 use crate::sim::{SimOptions, VehicleCheckpoint, VehicleSim};
 use coupling::{
-    AbortCode, ContactLoad, CouplingError, Headlines, InitInfo, Participant, RailDeformation,
-    RailKinematics, Role, VehicleSide, WindowCtx, MAX_CONTACT_POINTS, MAX_WHEELS,
+    ContactLoad, CouplingError, Headlines, InitInfo, Participant, RailDeformation, RailKinematics,
+    Role, VehicleSide, WindowCtx, MAX_CONTACT_POINTS, MAX_WHEELS,
 };
 use run_output::{sha256, RowWriter};
 use std::path::{Path, PathBuf};
@@ -304,7 +304,6 @@ impl Participant for MbVehicleSide {
             ..Headlines::default()
         })
     }
-    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
 }
 
 impl VehicleSide for MbVehicleSide {

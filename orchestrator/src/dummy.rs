@@ -15,8 +15,8 @@
 //!   At `t0` the wheel just touches the rail (`N = 0`: no contact load at the initial time).
 
 use coupling::{
-    AbortCode, ContactLoad, CouplingError, Headlines, InitInfo, Participant, RailKinematics,
-    RailPoint, Recording, Role, TrackSide, VehicleSide, WindowCtx, MAX_CONTACT_POINTS, MAX_WHEELS,
+    ContactLoad, CouplingError, InitInfo, Participant, RailKinematics, RailPoint, Recording, Role,
+    TrackSide, VehicleSide, WindowCtx, MAX_CONTACT_POINTS, MAX_WHEELS,
 };
 use run_output::{sha256, RowWriter};
 use serde::{Deserialize, Serialize};
@@ -335,10 +335,6 @@ impl Participant for DummyTrack {
         }
         Ok(())
     }
-    fn finish(&mut self) -> Result<Headlines, CouplingError> {
-        Ok(Headlines::default())
-    }
-    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
 }
 
 impl TrackSide for DummyTrack {
@@ -508,10 +504,6 @@ impl Participant for DummyVehicle {
         }
         Ok(())
     }
-    fn finish(&mut self) -> Result<Headlines, CouplingError> {
-        Ok(Headlines::default())
-    }
-    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
 }
 
 impl VehicleSide for DummyVehicle {
@@ -659,10 +651,6 @@ impl Participant for Replayer {
     fn converged(&mut self, _window: u64) -> Result<(), CouplingError> {
         Ok(())
     }
-    fn finish(&mut self) -> Result<Headlines, CouplingError> {
-        Ok(Headlines::default())
-    }
-    fn abort(&mut self, _code: AbortCode, _reason: &str) {}
 }
 
 impl VehicleSide for Replayer {

@@ -5,8 +5,8 @@
 //! Every spawned process is killed on drop and every wait has a deadline.
 
 use coupling::{
-    AbortCode, ContactLoad, CouplingError, Headlines, InitInfo, Participant, RailKinematics, Role,
-    TrackSide, WindowCtx, MAX_CONTACT_POINTS,
+    AbortCode, ContactLoad, CouplingError, InitInfo, Participant, RailKinematics, Role, TrackSide,
+    WindowCtx, MAX_CONTACT_POINTS,
 };
 use fe_track::{read_track_file, TrackModel};
 use fe_track::{Newmark, NewmarkParams};
@@ -289,9 +289,6 @@ impl Participant for RigidTrack {
     }
     fn converged(&mut self, _: u64) -> Result<(), CouplingError> {
         Ok(())
-    }
-    fn finish(&mut self) -> Result<Headlines, CouplingError> {
-        Ok(Headlines::default())
     }
     fn abort(&mut self, _: AbortCode, _: &str) {}
 }
